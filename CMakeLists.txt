@@ -20,22 +20,13 @@ set(MSD_VO_ROS_COMPONENTS
   dynamic_reconfigure message_generation)
 find_package(catkin REQUIRED COMPONENTS ${MSD_VO_ROS_COMPONENTS})
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d)
+# The kd-tree matcher uses FLANN as shipped in OpenCV (opencv2/flann): see circle_matcher.cpp
+# for why not the stand-alone libflann.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Boost REQUIRED COMPONENTS program_options filesystem)
 find_package(Threads REQUIRED)
-
-# FLANN: Debian ships a CMake config, Ubuntu 20.04 only headers + libraries.
-find_package(flann CONFIG QUIET)
-if(NOT TARGET flann::flann_cpp)
-  find_path(FLANN_INCLUDE_DIR flann/flann.hpp REQUIRED)
-  find_library(FLANN_CPP_LIBRARY flann_cpp REQUIRED)
-  add_library(flann::flann_cpp UNKNOWN IMPORTED)
-  set_target_properties(flann::flann_cpp PROPERTIES
-    IMPORTED_LOCATION "${FLANN_CPP_LIBRARY}"
-    INTERFACE_INCLUDE_DIRECTORIES "${FLANN_INCLUDE_DIR}")
-endif()
 
 # yaml-cpp exports a target on Debian 12, only variables on Ubuntu 20.04.
 if(TARGET yaml-cpp)
@@ -47,12 +38,20 @@ endif()
 # ---------------------------------------------------------------------------
 # ROS interface definitions
 # ---------------------------------------------------------------------------
-# (messages, services and dynamic_reconfigure are added by the ROS layer)
+# >>> ros: interface definitions
+# ~info (msd_vo/OdometryInfo), ~set_pose (msd_vo/SetPose) and the dynamic_reconfigure tunables
+# (cfg/StereoOdometry.cfg, which must stay executable: it is its own generator).
+add_message_files(FILES OdometryInfo.msg)
+add_service_files(FILES SetPose.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/StereoOdometry.cfg)
+# <<< ros: interface definitions
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES msd_vo_core
+  LIBRARIES msd_vo_core msd_vo_dataset msd_vo_eval msd_vo_ros
   CATKIN_DEPENDS roscpp nodelet sensor_msgs nav_msgs geometry_msgs std_msgs std_srvs
+    message_runtime dynamic_reconfigure
   DEPENDS OpenCV EIGEN3)
 
 # ---------------------------------------------------------------------------
@@ -69,20 +68,166 @@ target_include_directories(msd_vo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(msd_vo_core PUBLIC
-  ${OpenCV_LIBS} Eigen3::Eigen flann::flann_cpp Threads::Threads)
+  opencv_core opencv_imgproc opencv_features2d opencv_flann Eigen3::Eigen Threads::Threads)
 target_link_options(msd_vo_core PRIVATE -Wl,--no-undefined)
+
+# >>> core: detection + MSD descriptor (target_sources(msd_vo_core PRIVATE ...))
+target_sources(msd_vo_core PRIVATE
+  src/core/feature_detector.cpp
+  src/core/msd_descriptor.cpp)
+# <<< core: detection + MSD descriptor
+
+# >>> core: motion estimation
+target_sources(msd_vo_core PRIVATE src/core/stereo_motion_estimator.cpp)
+# <<< core: motion estimation
+
+# >>> core: matching + pipeline
+target_sources(msd_vo_core PRIVATE
+  src/core/circle_matcher.cpp
+  src/core/bucketing.cpp
+  src/core/subpixel_refinement.cpp
+  src/core/stereo_odometry.cpp
+  src/core/parameters.cpp)
+# <<< core: matching + pipeline
 
 # ---------------------------------------------------------------------------
 # Layer 2: dataset (KITTI I/O, synthetic world, YAML config) and eval
 # ---------------------------------------------------------------------------
+# >>> dataset (library msd_vo_dataset)
+# KITTI odometry folders (calib, times, poses, images), atomic file writing and
+# the synthetic stereo town. Not ROS: it sees the core's StereoCamera only.
+add_library(msd_vo_dataset SHARED
+  src/dataset/atomic_file.cpp
+  src/dataset/pose_file.cpp
+  src/dataset/kitti_sequence.cpp
+  src/dataset/synthetic_world.cpp
+  src/dataset/synthetic_sequence.cpp
+)
+target_include_directories(msd_vo_dataset PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(msd_vo_dataset PUBLIC
+  msd_vo_core opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen Threads::Threads)
+target_link_options(msd_vo_dataset PRIVATE -Wl,--no-undefined)
+install(TARGETS msd_vo_dataset
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< dataset
+
+# >>> eval (library msd_vo_eval)
+# Trajectory metrics (KITTI devkit, ATE, RPE), the top-view plot and reports. Eigen and OpenCV
+# only: it takes poses in memory, so it needs neither the dataset layer nor ROS.
+add_library(msd_vo_eval SHARED
+  src/eval/trajectory.cpp
+  src/eval/kitti_metric.cpp
+  src/eval/trajectory_error.cpp
+  src/eval/trajectory_plot.cpp
+  src/eval/evaluation_report.cpp
+  src/eval/motion_nees.cpp
+)
+target_include_directories(msd_vo_eval PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(msd_vo_eval PUBLIC opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen)
+target_link_options(msd_vo_eval PRIVATE -Wl,--no-undefined)
+install(TARGETS msd_vo_eval
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< eval
 
 # ---------------------------------------------------------------------------
 # Layer 3: ROS wrapper, nodelet, node
 # ---------------------------------------------------------------------------
+# >>> ros: wrapper, nodelet, node
+# Only these targets get the ROS include paths; the core never does.
+add_library(msd_vo_ros SHARED
+  src/ros/conversions.cpp
+  src/ros/parameter_loader.cpp
+  src/ros/stereo_odometry_ros.cpp)
+target_include_directories(msd_vo_ros PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION}>
+  ${catkin_INCLUDE_DIRS})
+target_link_libraries(msd_vo_ros PUBLIC msd_vo_core opencv_imgproc ${catkin_LIBRARIES})
+# the generated message, service and dynamic_reconfigure headers
+add_dependencies(msd_vo_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+
+add_library(msd_vo_nodelet SHARED src/nodes/stereo_odometry_nodelet.cpp)
+target_link_libraries(msd_vo_nodelet msd_vo_ros)
+
+add_executable(stereo_odometry_node src/nodes/stereo_odometry_node.cpp)
+target_link_libraries(stereo_odometry_node msd_vo_ros)
+
+install(TARGETS msd_vo_ros msd_vo_nodelet
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS stereo_odometry_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES nodelets.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  # conversions without a ROS master
+  catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
+  target_link_libraries(test_ros_conversions msd_vo_ros)
+
+  # the nodelet and the node driven by synthetic frames (renders them with the dataset layer)
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(interface_test test/rostest/interface_nodelet.test test/rostest/interface_test.cpp)
+  target_link_libraries(interface_test msd_vo_ros msd_vo_dataset)
+  add_dependencies(interface_test msd_vo_nodelet stereo_odometry_node)
+  add_rostest(test/rostest/interface_node.test DEPENDENCIES interface_test)
+endif()
+# <<< ros
 
 # ---------------------------------------------------------------------------
 # Programs (devel/lib/msd_vo/, run with rosrun msd_vo NAME)
 # ---------------------------------------------------------------------------
+# >>> programs: make_synthetic_sequence
+add_executable(make_synthetic_sequence tools/make_synthetic_sequence.cpp)
+target_link_libraries(make_synthetic_sequence msd_vo_dataset Boost::program_options)
+install(TARGETS make_synthetic_sequence
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< programs: make_synthetic_sequence
+
+# >>> programs: evaluate_odometry
+add_executable(evaluate_odometry tools/evaluate_odometry.cpp)
+target_link_libraries(evaluate_odometry msd_vo_eval msd_vo_dataset Boost::program_options)
+install(TARGETS evaluate_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< programs: evaluate_odometry
+
+# >>> programs: kitti_odometry, descriptor_benchmark
+# YAML parameter files (config/msd_vo.yaml) for the offline programs; the ROS node reads the
+# same file through the parameter server.
+target_sources(msd_vo_dataset PRIVATE src/dataset/yaml_config.cpp)
+target_link_libraries(msd_vo_dataset PUBLIC ${MSD_VO_YAML_LIBRARY})
+
+add_executable(kitti_odometry tools/kitti_odometry.cpp)
+target_link_libraries(kitti_odometry msd_vo_dataset msd_vo_eval Boost::program_options)
+install(TARGETS kitti_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# Google Benchmark of the stages (detect, describe, match, estimate) on a KITTI-size pair.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(descriptor_benchmark benchmark/descriptor_benchmark.cpp)
+  target_link_libraries(descriptor_benchmark msd_vo_dataset msd_vo_eval opencv_features2d benchmark::benchmark)
+  install(TARGETS descriptor_benchmark RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  message(WARNING "Google Benchmark not found (apt install libbenchmark-dev): descriptor_benchmark is not built")
+endif()
+# <<< programs: kitti_odometry, descriptor_benchmark
+
+# >>> programs: kitti_to_bag
+# A tool, not part of the odometry: it may see ROS (rosbag, cv_bridge, tf2) like the ROS layer.
+add_executable(kitti_to_bag tools/kitti_to_bag.cpp)
+target_include_directories(kitti_to_bag PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kitti_to_bag msd_vo_dataset ${catkin_LIBRARIES} Boost::program_options)
+install(TARGETS kitti_to_bag RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# Recorded odometry -> KITTI poses. install(PROGRAMS), not catkin_install_python: that one also puts a
+# wrapper into devel space, and rosrun would then find the script twice.
+install(PROGRAMS scripts/odometry_to_kitti.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< programs: kitti_to_bag
 
 # ---------------------------------------------------------------------------
 # Install
@@ -101,4 +246,71 @@ install(DIRECTORY config launch
 # ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
+
+  # >>> tests: core detection + MSD descriptor
+  # imgcodecs: the tests read a KITTI frame when MSD_VO_DATA is set (the core itself reads no files).
+  catkin_add_gtest(test_feature_detector test/core/test_feature_detector.cpp)
+  target_link_libraries(test_feature_detector msd_vo_core opencv_imgcodecs)
+  catkin_add_gtest(test_msd_descriptor test/core/test_msd_descriptor.cpp)
+  target_link_libraries(test_msd_descriptor msd_vo_core opencv_imgcodecs)
+  # <<< tests: core detection + MSD descriptor
+
+  # >>> tests: core motion estimation
+  catkin_add_gtest(test_stereo_motion_estimator test/core/test_stereo_motion_estimator.cpp)
+  target_link_libraries(test_stereo_motion_estimator msd_vo_core)
+  # <<< tests: core motion estimation
+
+  # >>> tests: core matching + pipeline
+  catkin_add_gtest(test_circle_matcher test/core/test_circle_matcher.cpp)
+  target_link_libraries(test_circle_matcher msd_vo_core)
+  catkin_add_gtest(test_bucketing test/core/test_bucketing.cpp)
+  target_link_libraries(test_bucketing msd_vo_core)
+  catkin_add_gtest(test_subpixel_refinement test/core/test_subpixel_refinement.cpp)
+  target_link_libraries(test_subpixel_refinement msd_vo_core)
+  # the pipeline on synthetic frames rendered in memory (dataset layer), scored with the KITTI metric
+  catkin_add_gtest(test_stereo_odometry test/core/test_stereo_odometry.cpp)
+  target_link_libraries(test_stereo_odometry msd_vo_core msd_vo_dataset msd_vo_eval)
+  # the shipped config/msd_vo.yaml must equal the built-in defaults
+  catkin_add_gtest(test_yaml_config test/dataset/test_yaml_config.cpp)
+  target_link_libraries(test_yaml_config msd_vo_dataset)
+  target_compile_definitions(test_yaml_config PRIVATE MSD_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # runs the kitti_odometry program on a sequence written by make_synthetic_sequence
+  catkin_add_gtest(test_kitti_odometry test/tools/test_kitti_odometry.cpp)
+  add_dependencies(test_kitti_odometry kitti_odometry make_synthetic_sequence)
+  target_compile_definitions(test_kitti_odometry PRIVATE
+    MSD_VO_KITTI_ODOMETRY="$<TARGET_FILE:kitti_odometry>"
+    MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>")
+  # <<< tests: core matching + pipeline
+
+  # >>> tests: dataset
+  # The real-data tests read MSD_VO_DATA and skip without it.
+  catkin_add_gtest(msd_vo_dataset_test
+    test/dataset/dataset_test_main.cpp
+    test/dataset/test_kitti_sequence.cpp
+    test/dataset/test_pose_file.cpp
+    test/dataset/test_synthetic_world.cpp
+    test/dataset/test_synthetic_sequence.cpp
+    test/dataset/test_real_data.cpp)
+  target_link_libraries(msd_vo_dataset_test msd_vo_dataset opencv_imgcodecs Threads::Threads)
+  # <<< tests: dataset
+
+  # >>> tests: eval
+  catkin_add_gtest(msd_vo_eval_test
+    test/eval/eval_test_main.cpp
+    test/eval/test_trajectory_metrics.cpp
+    test/eval/test_trajectory_plot.cpp
+    test/eval/test_pose_file_evaluation.cpp)
+  # pose files come through the dataset layer; the data-driven cases need MSD_VO_DATA
+  target_link_libraries(msd_vo_eval_test msd_vo_eval msd_vo_dataset Threads::Threads)
+  # <<< tests: eval
+
+  # >>> tests: rostest bags
+  # Bag-driven regression tests (test/rostest/bag_regression.py): each run renders its sequence,
+  # writes the bag with kitti_to_bag, plays it through the nodelet or node and compares with the
+  # offline runner, so they need these programs built. bag_kitti_raw needs MSD_VO_DATA (skips without).
+  set(MSD_VO_BAG_TEST_PROGRAMS make_synthetic_sequence kitti_to_bag kitti_odometry evaluate_odometry)
+  add_rostest(test/rostest/bag_nodelet.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
+  add_rostest(test/rostest/bag_node.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} stereo_odometry_node)
+  add_rostest(test/rostest/bag_kitti_raw.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
+  # <<< tests: rostest bags
 endif()

@@ -34,7 +34,6 @@
   <depend>dynamic_reconfigure</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
-  <depend>flann</depend>
   <depend>yaml-cpp</depend>
 
   <build_depend>message_generation</build_depend>

@@ -27,10 +27,11 @@ DEBIAN_PACKAGES=(
   libtf2-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev
   libcv-bridge-dev libimage-transport-dev libimage-geometry-dev libmessage-filters-dev
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libstd-srvs-dev
+  ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-std-srvs
   ros-message-generation ros-message-runtime
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   librosbag-dev python3-rosbag topic-tools librostest-dev python3-rostest
-  libopencv-dev libeigen3-dev libflann-dev liblz4-dev libyaml-cpp-dev
+  libopencv-dev libeigen3-dev libyaml-cpp-dev
   libboost-program-options-dev libboost-filesystem-dev
   libgtest-dev libbenchmark-dev
   rviz xvfb x11-apps imagemagick
@@ -75,14 +76,30 @@ source_ros() {
   done
 }
 
-# Builds the package (Release) in ${MSD_VO_WS}; a rerun without changes only
-# checks timestamps.
+# Builds the package (Release) in ${MSD_VO_WS}; a rerun without changes only checks timestamps.
+# The workspace's src/msd_vo holds one symlink per top-level entry of the repo rather than a
+# link to the repo itself: the workspace lives inside the repo, and a link to the whole repo
+# would let ROS tools (roslaunch's resource search) walk into it again and again.
+link_sources() {
+  local pkg="${MSD_VO_WS}/src/msd_vo"
+  if [ -L "${pkg}" ]; then rm -f "${pkg}"; fi
+  mkdir -p "${pkg}"
+  local entry name
+  for entry in "${MSD_VO_ROOT}"/* "${MSD_VO_ROOT}"/.ci; do
+    [ -e "${entry}" ] || continue
+    name="$(basename "${entry}")"
+    if [ "${entry}" = "${MSD_VO_WS}" ] || [ "${name}" = "build_ws" ]; then continue; fi
+    ln -sfn "${entry}" "${pkg}/${name}"
+  done
+  # drop links whose target is gone (a file removed from the repo), and the workspace itself
+  find "${pkg}" -maxdepth 1 -xtype l -delete
+  rm -f "${pkg}/build_ws"
+}
+
 build_package() {
   source_ros
   mkdir -p "${MSD_VO_WS}/src"
-  if ! [ -e "${MSD_VO_WS}/src/msd_vo" ]; then
-    ln -s "${MSD_VO_ROOT}" "${MSD_VO_WS}/src/msd_vo"
-  fi
+  link_sources
   say "building msd_vo (Release) in ${MSD_VO_WS}"
   (cd "${MSD_VO_WS}" && catkin_make -DCMAKE_BUILD_TYPE=Release -j2 "$@")
   set +u; source "${MSD_VO_WS}/devel/setup.bash"; set -u

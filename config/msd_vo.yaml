@@ -1,0 +1,121 @@
+# msd_vo parameters: the same file configures the offline runner
+#   rosrun msd_vo kitti_odometry SEQ --output poses.txt --config config/msd_vo.yaml
+# and the ROS node (launch/stereo_odometry.launch loads it into the node's private namespace).
+# The values below are the built-in defaults (a test checks that they stay equal; regenerate
+# with `kitti_odometry --print-config`); copy the file to tune. Sections follow the pipeline:
+# detector -> descriptor -> matcher -> bucketing -> refinement -> estimator -> odometry.
+# Units are in brackets.
+
+detector:
+  # FAST intensity threshold [grey levels]
+  fast_threshold: 30
+  # FAST threshold used again in grid cells with too few corners [grey levels]
+  fast_threshold_low: 10
+  # grid cell edge [px]
+  cell_size_px: 40
+  # strongest corners kept per cell
+  max_corners_per_cell: 10
+  # cells with fewer corners are searched again with fast_threshold_low
+  min_corners_per_cell: 3
+  # FAST non-maximum suppression
+  nonmax_suppression: true
+
+descriptor:
+  # MSD patch side per scale [px], odd, ascending
+  patch_sizes: [9, 15, 25]
+  # sub-regions per patch side (3 -> 3x3)
+  sub_regions: 3
+
+matcher:
+  # randomised kd-trees in the FLANN index
+  kdtree_trees: 1
+  # kd-tree leaves visited per query
+  kdtree_checks: 32
+  # neighbours fetched per query before the geometric constraints
+  knn: 8
+  # ratio test: best < ratio * second best distance (1 = off)
+  ratio: 0.9
+  # one-to-one matches only
+  mutual_check: true
+  # stereo row tolerance [px]
+  max_row_difference_px: 1.0
+  # largest stereo disparity [px]
+  max_disparity_px: 250.0
+  # temporal search radius around the predicted position [px]
+  temporal_window_px: 40.0
+  # temporal search radius when no motion prediction exists [px]
+  initial_window_px: 200.0
+  # seed of the kd-tree construction
+  seed: 42
+
+bucketing:
+  # bucket width [px]
+  bucket_width_px: 50
+  # bucket height [px]
+  bucket_height_px: 50
+  # matches kept per bucket (0 = all)
+  max_per_bucket: 2
+
+refinement:
+  # sub-pixel refinement of matched positions
+  enabled: true
+  # refinement patch radius [px]
+  patch_radius_px: 3
+  # largest integer move of a refined position [px]
+  max_shift_px: 2
+
+estimator:
+  # largest number of RANSAC samples
+  ransac_iterations: 200
+  # samples drawn before RANSAC may stop early
+  ransac_min_iterations: 50
+  # RANSAC stopping confidence (1 = never stop early)
+  ransac_confidence: 0.999
+  # minimal triangle height of a RANSAC sample in the image [px]
+  min_sample_spread_px: 5.0
+  # inlier reprojection error bound [px]
+  inlier_threshold_px: 1.0
+  # fewer inliers fail the frame
+  min_inliers: 8
+  # Gauss-Newton iterations per solve
+  max_iterations: 20
+  # Gauss-Newton step that counts as converged
+  convergence_step: 1.0e-08
+  # solve / re-select inlier rounds after RANSAC
+  refinement_rounds: 3
+  # Huber weights in the final refinement
+  robust_final: false
+  # Huber kernel width [px]
+  huber_threshold_px: 1.0
+  # factor applied to the motion covariance
+  covariance_scale: 1.0
+  # lower bound of the residual standard deviation in the covariance [px]
+  residual_std_floor_px: 0.05
+  # reference-frame pixel noise relative to current-frame noise, propagated through triangulation (0 = off)
+  reference_noise_ratio: 1.0
+  # final Gauss-Newton over the motion and the 3-D points with all four observations
+  joint_refinement: true
+  # estimate a disparity offset of the rectified pair with the motion (needs joint_refinement)
+  estimate_disparity_offset: true
+  # RANSAC random seed
+  seed: 42
+
+odometry:
+  # the reference frame is kept while the median image motion is below this [px]
+  reference_min_flow_px: 2.0
+  # fewer corners in either image fail the frame
+  min_corners: 20
+  # fewer circular matches fail the frame
+  min_matches: 12
+  # a failed frame with this many stereo matches becomes the reference
+  min_reference_stereo_matches: 60
+  # variance of each motion component on a failed frame [m^2, rad^2]
+  failure_variance: 1000.0
+  # process the left and right image on two threads
+  parallel_stereo: false
+  # initial disparity offset of the rectified pair: right-image u is corrected by minus this [px]
+  disparity_offset_px: 0.0
+  # uncertainty (1 sigma) of the initial disparity offset [px]
+  disparity_offset_std_px: 0.1
+  # bound on the accumulated information of the learnt disparity offset [1/px^2]
+  disparity_offset_max_information: 3000.0

@@ -1,0 +1,147 @@
+#ifndef MSD_VO_CORE_CIRCLE_MATCHER_H
+#define MSD_VO_CORE_CIRCLE_MATCHER_H
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace msd_vo
+{
+
+/// @brief Corners and descriptors of one image.
+struct ImageFeatures
+{
+  std::vector<cv::KeyPoint> keypoints;  ///< integer corner positions [px]
+  cv::Mat descriptors;                  ///< one CV_32F row per keypoint (L2-normalised MSD)
+
+  std::size_t size() const
+  {
+    return keypoints.size();
+  }
+};
+
+/// @brief Parameters of the kd-tree matching (stereo, temporal and the circle check).
+struct MatcherParams
+{
+  int kdtree_trees = 1;                 ///< randomised kd-trees in the FLANN index
+  int kdtree_checks = 32;               ///< leaves visited per query: recall vs speed
+  int knn = 8;                          ///< neighbours fetched per query before the geometric constraints
+  double ratio = 0.9;                   ///< accept when best < ratio * second best descriptor distance (1 = off)
+  bool mutual_check = true;             ///< keep one-to-one matches: a train feature goes to its best query only
+  double max_row_difference_px = 1.0;   ///< stereo: |v_left - v_right| tolerance [px]
+  double max_disparity_px = 250.0;      ///< stereo: largest disparity u_left - u_right [px]; smallest is > 0
+  double temporal_window_px = 40.0;     ///< temporal: largest distance of a match from its predicted position [px]
+  double initial_window_px = 200.0;     ///< temporal window when no motion prediction exists (start, after a failure) [px]
+  unsigned int seed = 42;               ///< seed of the kd-tree construction (FLANN randomises the split dimensions)
+
+  /// @return empty when consistent, otherwise what to change.
+  std::string validate() const;
+};
+
+/// @brief A stereo correspondence of one frame: keypoint indices into the left and right image.
+struct StereoPair
+{
+  int left;
+  int right;
+};
+
+/// @brief A circular match over two stereo frames: reference (r) and current (c) frame indices.
+struct QuadMatch
+{
+  int left_ref;
+  int right_ref;
+  int left_cur;
+  int right_cur;
+  float distance;  ///< sum of the four descriptor distances around the circle (lower = more similar)
+};
+
+/**
+ * @brief Matches features with one FLANN kd-tree per frame, built on the current left descriptors.
+ *
+ * Call indexCurrentLeft() once per frame, then matchStereo() (right_t -> left_t) and, when a
+ * reference frame exists, matchCircle() (left_ref -> left_t). Both queries go to the same tree. A
+ * quad survives only if the circle left_ref <-> right_ref (kept from the reference frame) <->
+ * right_t <-> left_t closes: left_ref's temporal match in left_t has a stereo partner right_t, and
+ * no current right feature within temporal_window_px of right_t is clearly (by the ratio) more
+ * similar to right_ref than right_t is (an exact local search).
+ */
+class CircleMatcher
+{
+public:
+  explicit CircleMatcher(const MatcherParams& params);
+  ~CircleMatcher();
+  CircleMatcher(const CircleMatcher&) = delete;
+  CircleMatcher& operator=(const CircleMatcher&) = delete;
+
+  /**
+   * @brief Builds the kd-tree on the current left descriptors (kept by reference: @p left must
+   *        outlive the matching calls of this frame).
+   */
+  void indexCurrentLeft(const ImageFeatures& left);
+
+  /**
+   * @brief Stereo matches of the current frame: each right feature is looked up in the left tree;
+   *        candidates must lie on the same rectified row and have disparity in (0, max].
+   * @param right current right features
+   * @param pairs output, sorted by left index
+   */
+  void matchStereo(const ImageFeatures& right, std::vector<StereoPair>& pairs);
+
+  /**
+   * @brief Temporal matching and the circle check.
+   * @param left_ref, right_ref features of the reference frame
+   * @param stereo_ref stereo pairs of the reference frame
+   * @param predicted_left where each stereo_ref pair is expected in the current left image [px]
+   *        (same order as stereo_ref), e.g. from the previous motion, or the reference position
+   *        itself when no prediction exists; a negative x skips the pair (predicted off-image)
+   * @param window_px search radius around the prediction [px]
+   * @param right_cur current right features
+   * @param stereo_cur stereo pairs of the current frame (from matchStereo())
+   * @param quads output, closed circles
+   * @return number of temporal matches (left_ref -> left_t) before the circle check
+   */
+  int matchCircle(const ImageFeatures& left_ref, const ImageFeatures& right_ref,
+                  const std::vector<StereoPair>& stereo_ref, const std::vector<cv::Point2f>& predicted_left,
+                  double window_px, const ImageFeatures& right_cur, const std::vector<StereoPair>& stereo_cur,
+                  std::vector<QuadMatch>& quads);
+
+private:
+  struct Index;
+  struct Candidate
+  {
+    int train;
+    float squared_distance;
+  };
+
+  /// Sorts the right features into a grid of @p cell_px cells for nearestRight().
+  void indexRight(const ImageFeatures& right, double cell_px);
+  int cellOf(const cv::Point2f& p) const;
+  /// Index of the right feature within @p radius_px of @p centre nearest to @p query (-1: none).
+  int nearestRight(const float* query, const cv::Point2f& centre, double radius_px, const ImageFeatures& right,
+                   float* squared_distance) const;
+  /// Best neighbour of @p query in the tree among those @p admissible accepts, after the ratio test.
+  template <typename Admissible>
+  bool bestMatch(const float* query, Admissible admissible, Candidate& best);
+
+  MatcherParams params_;
+  std::unique_ptr<Index> index_;
+  const ImageFeatures* left_cur_ = nullptr;
+  std::vector<int> knn_indices_;
+  std::vector<float> knn_distances_;
+  std::vector<int> claimed_by_;   // per left_t feature: which query holds it (mutual check)
+  std::vector<float> claimed_distance_;
+  std::vector<int> right_of_left_;
+  float grid_cell_ = 1.0f;
+  int grid_cols_ = 0;
+  int grid_rows_ = 0;
+  std::vector<int> grid_start_;
+  std::vector<int> grid_cursor_;
+  std::vector<int> grid_order_;
+};
+
+}  // namespace msd_vo
+
+#endif  // MSD_VO_CORE_CIRCLE_MATCHER_H

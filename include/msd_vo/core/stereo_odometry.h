@@ -1,0 +1,175 @@
+#ifndef MSD_VO_CORE_STEREO_ODOMETRY_H
+#define MSD_VO_CORE_STEREO_ODOMETRY_H
+
+#include "msd_vo/core/bucketing.h"
+#include "msd_vo/core/circle_matcher.h"
+#include "msd_vo/core/feature_detector.h"
+#include "msd_vo/core/frame_result.h"
+#include "msd_vo/core/msd_descriptor.h"
+#include "msd_vo/core/stereo_camera.h"
+#include "msd_vo/core/stereo_motion_estimator.h"
+#include "msd_vo/core/subpixel_refinement.h"
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace msd_vo
+{
+
+/// @brief Parameters of the frame-to-frame logic: reference frame, failure handling, threads.
+struct OdometryParams
+{
+  /// The reference frame is kept (and matched against) while the median image motion of the
+  /// inliers since the reference stays below this [px]: a camera standing still does not drift.
+  double reference_min_flow_px = 2.0;
+  int min_corners = 20;          ///< fewer corners in either image -> too_few_corners [count]
+  int min_matches = 12;          ///< fewer circular matches after bucketing -> too_few_matches [count]
+  /// A frame that failed still becomes the reference when it has this many stereo matches (its
+  /// images are fine, the reference was the problem); otherwise the old reference stays [count].
+  int min_reference_stereo_matches = 60;
+  /// Variance given to each motion component of a frame that failed [m^2, rad^2]: large, finite.
+  double failure_variance = 1e3;
+  bool parallel_stereo = false;  ///< detect and describe the left and right image on two threads
+  /// Disparity offset of the rectified pair to start from: every right-image u is corrected by
+  /// minus this [px] (0: trust the calibration). With estimator/estimate_disparity_offset the
+  /// pipeline refines it frame by frame while the camera moves.
+  double disparity_offset_px = 0.0;
+  /// How far the true offset may be from disparity_offset_px [px] (1 sigma): the prior of the
+  /// learnt offset, so that the first few frames cannot pull it far.
+  double disparity_offset_std_px = 0.1;
+  /// Bound on the accumulated information of the learnt offset [1/px^2]: the larger, the longer its
+  /// memory (a frame of KITTI-like driving adds a few hundred).
+  double disparity_offset_max_information = 3e3;
+
+  /// @return empty when consistent, otherwise what to change.
+  std::string validate() const;
+};
+
+/// @brief All parameters of the pipeline, one struct per stage (the YAML file has the same sections).
+struct StereoOdometryParams
+{
+  DetectorParams detector;
+  MsdParams descriptor;
+  MatcherParams matcher;
+  BucketingParams bucketing;
+  RefinementParams refinement;
+  EstimatorParams estimator;
+  OdometryParams odometry;
+
+  /// @return empty when every stage is consistent, otherwise the first problem and what to change.
+  std::string validate() const;
+};
+
+/**
+ * @brief The stereo visual odometry pipeline: feed rectified stereo pairs, get the motion.
+ *
+ * Per frame: FAST corners, MSD descriptors, kd-tree stereo and circular matching against the
+ * reference frame, bucketing, sub-pixel refinement, RANSAC + Gauss-Newton on the stereo
+ * reprojection error. The pose is the left camera's (KITTI convention) in the world frame, which
+ * is the left camera of the first frame unless setPose() says otherwise.
+ *
+ * Failure (status other than Ok, FirstFrame, InvalidInput): the motion is the constant-velocity
+ * prediction (the last good motion, scaled to the time step), flagged by the status, with
+ * failure_variance on the diagonal of its covariance. The next good frame recovers: it is
+ * matched against the last reference frame (or this frame, when it had enough stereo matches).
+ *
+ * Input problems (empty, not 8-bit grey, size mismatch, image too small, non-finite stamp, stamp
+ * equal to the last one) give InvalidInput and leave the state untouched. A stamp earlier than the
+ * last one (a looping bag) resets the odometry: that frame is a FirstFrame with a reason.
+ *
+ * Not thread-safe: one thread calls process() (which may use a second thread internally).
+ */
+class StereoOdometry
+{
+public:
+  /// @throws std::invalid_argument when the camera or the parameters are invalid (the message
+  ///         says what to change); validate them first to avoid it.
+  StereoOdometry(const StereoCamera& camera, const StereoOdometryParams& params);
+  ~StereoOdometry();
+  StereoOdometry(const StereoOdometry&) = delete;
+  StereoOdometry& operator=(const StereoOdometry&) = delete;
+
+  /**
+   * @brief Processes one rectified stereo pair.
+   * @param left, right 8-bit grey images (CV_8UC1) of the same size, rectified; copied
+   * @param stamp capture time [s], increasing
+   */
+  FrameResult process(const cv::Mat& left, const cv::Mat& right, double stamp);
+
+  /// @brief Forgets all frames; the next frame starts again at the identity pose.
+  void reset();
+
+  /// @brief Continues from @p pose (world frame) for the last processed frame; tracking goes on.
+  void setPose(const Eigen::Isometry3d& pose);
+
+  /// @brief Replaces the camera (e.g. new camera_info); resets when it changed.
+  void setCamera(const StereoCamera& camera);
+
+  /// @brief Replaces the parameters; keeps the pose, restarts tracking from the next frame.
+  /// @throws std::invalid_argument when they are invalid.
+  void setParams(const StereoOdometryParams& params);
+
+  const Eigen::Isometry3d& pose() const
+  {
+    return pose_;
+  }
+  const StereoCamera& camera() const
+  {
+    return camera_;
+  }
+  const StereoOdometryParams& params() const
+  {
+    return params_;
+  }
+  /// @brief The correspondences the last frame gave the estimator (for benchmarks and diagnostics).
+  const std::vector<StereoCorrespondence>& lastCorrespondences() const
+  {
+    return correspondences_;
+  }
+
+private:
+  struct Frame;
+  struct ImageWorker;
+
+  std::string checkInput(const cv::Mat& left, const cv::Mat& right, double stamp) const;
+  void extractFeatures(FrameResult& result);
+  Eigen::Isometry3d constantVelocityMotion(double stamp) const;
+  void predictReference(double stamp, std::vector<cv::Point2f>& predicted, Eigen::Isometry3d& cur_from_ref_prior) const;
+  void buildCorrespondences(const std::vector<QuadMatch>& quads);
+  void fail(FrameResult& result, TrackingStatus status, const std::string& reason);
+  void finish(FrameResult& result, const Eigen::Isometry3d& pose, const Eigen::Isometry3d& motion);
+  void makeReference(FrameResult& result);
+
+  StereoCamera camera_;
+  StereoOdometryParams params_;
+  std::unique_ptr<ImageWorker> workers_[2];  // left, right
+  std::unique_ptr<CircleMatcher> matcher_;
+  std::unique_ptr<StereoMotionEstimator> estimator_;
+  std::unique_ptr<Frame> current_;
+  std::unique_ptr<Frame> reference_;
+
+  bool has_reference_ = false;
+  bool has_last_frame_ = false;
+  double last_stamp_ = 0.0;
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();       // world <- last processed frame
+  Covariance6d pose_covariance_ = Covariance6d::Zero();
+  bool has_velocity_ = false;
+  Eigen::Isometry3d last_motion_ = Eigen::Isometry3d::Identity();  // previous <- last, of the last good frame
+  double last_motion_dt_ = 0.0;
+  double disparity_offset_ = 0.0;              // learnt shift of the right image's u [px]
+  double disparity_offset_information_ = 0.0;  // [1/px^2]
+
+  // Per-frame buffers, reused.
+  std::vector<QuadMatch> quads_;
+  std::vector<QuadMatch> bucketed_;
+  std::vector<cv::Point2f> predicted_;
+  std::vector<StereoCorrespondence> correspondences_;
+  std::vector<Eigen::Vector2f> reference_pixels_;
+};
+
+}  // namespace msd_vo
+
+#endif  // MSD_VO_CORE_STEREO_ODOMETRY_H

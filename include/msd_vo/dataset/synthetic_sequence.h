@@ -1,0 +1,149 @@
+#ifndef MSD_VO_DATASET_SYNTHETIC_SEQUENCE_H
+#define MSD_VO_DATASET_SYNTHETIC_SEQUENCE_H
+
+#include "msd_vo/core/stereo_camera.h"
+#include "msd_vo/dataset/synthetic_world.h"
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace msd_vo
+{
+
+/// @brief Camera effects applied to each rendered image, seeded per frame and camera.
+struct PhotometricParams
+{
+  bool enabled = true;          ///< false: the ideal images, only rounded to 8 bits
+  double noise_sigma = 1.0;     ///< Gaussian sensor noise [grey levels], >= 0
+  double gain_variation = 0.03; ///< each image's gain is uniform in [1 - g, 1 + g], left and right independent, 0..0.5
+  double blur_sigma = 0.4;      ///< Gaussian blur before the noise [px], 0: none
+};
+
+/// @brief Shape of the synthetic drive (street network, speed profile, camera motion).
+struct TrajectoryParams
+{
+  double camera_height = 1.65;     ///< left camera above the road [m]
+  double lane_offset = 1.75;       ///< driving line right of the street centre line [m]
+  double min_cruise_speed = 8.0;   ///< slowest cruise speed on a straight [m/s]
+  double max_cruise_speed = 12.0;  ///< fastest cruise speed on a straight [m/s]
+  double turn_speed = 5.0;         ///< speed through a 90 deg turn, +-0.5 at random [m/s]
+  double initial_speed = 7.0;      ///< speed at frame 0 [m/s]
+  double acceleration = 2.0;       ///< largest acceleration [m/s^2]
+  double deceleration = 2.5;       ///< largest braking deceleration [m/s^2]
+  int stop_frames = 20;            ///< frames of standing still (identical poses), once; 0: no stop.
+                                   ///< Only in sequences of at least 2 * stop_frames + 60 frames.
+  double stop_at = 0.4;            ///< braking for the stop starts at this fraction of the duration, 0..1
+  double weave_amplitude = 0.3;    ///< lateral weaving within the lane on straights [m]
+  double pitch_amplitude = 0.6;    ///< pitch oscillation (road unevenness) [deg]
+  double roll_amplitude = 0.4;     ///< roll oscillation [deg]
+  double bounce_amplitude = 0.02;  ///< height oscillation [m]
+};
+
+/**
+ * @brief Everything that defines a synthetic stereo sequence.
+ *
+ * The defaults give a KITTI-like sequence: 1241x376 px, the KITTI odometry
+ * sequence 00 camera (fx = fy = 718.856, cx = 607.1928, cy = 185.2157 px,
+ * baseline 0.537 m), 10 Hz, 300 frames, mild photometric effects.
+ */
+struct SyntheticSequenceOptions
+{
+  int width = 1241;          ///< image width [px], >= 16
+  int height = 376;          ///< image height [px], >= 16
+  int frames = 300;          ///< number of stereo frames, >= 1
+  std::uint32_t seed = 1;    ///< seed of the town, the drive and the photometric effects
+  double rate = 10.0;        ///< frame rate [Hz], > 0
+  StereoCamera camera = kittiCamera();  ///< intrinsics [px] and baseline [m]
+  PhotometricParams photometric;
+  TrajectoryParams trajectory;
+  TownParams town;
+  RenderParams render;
+
+  /// @brief The KITTI odometry sequence 00 camera.
+  static StereoCamera kittiCamera();
+
+  /**
+   * @brief Checks every field.
+   * @return empty when valid, otherwise a sentence naming the bad value.
+   */
+  std::string validate() const;
+};
+
+/// @brief The drive through the synthetic town and the town's street plan.
+struct SyntheticTrajectory
+{
+  std::vector<double> times;                    ///< frame times from 0 [s]
+  std::vector<Eigen::Isometry3d> T_world_left;  ///< left camera (optical frame) in the town frame (x, y ground, z up)
+  std::vector<StreetSegment> streets;           ///< street centre lines, input of SyntheticWorld::makeTown
+  double path_length = 0.0;                     ///< sum of the camera's moves from frame to frame [m]
+  std::size_t stationary_frames = 0;            ///< frames whose pose equals the previous or the next one
+
+  /// @brief Poses of the left camera in the frame of camera 0 (KITTI poses.txt convention).
+  std::vector<Eigen::Isometry3d> groundTruth() const;
+};
+
+/**
+ * @brief Makes the drive: straights and smooth 90 deg turns (alternating left and right, so the
+ *        path never crosses itself), speed changes, slow turns, one full stop, lane weaving,
+ *        pitch, roll and bounce. Deterministic for given options.
+ * @throws std::invalid_argument when the options do not validate
+ */
+SyntheticTrajectory makeSyntheticTrajectory(const SyntheticSequenceOptions& options);
+
+/**
+ * @brief Builds the town along the trajectory's streets and checks that both cameras keep at
+ *        least 0.8 m from every obstacle at every frame.
+ * @throws std::runtime_error when a camera comes too close (a bug, or extreme options)
+ */
+SyntheticWorld makeSyntheticWorld(const SyntheticSequenceOptions& options, const SyntheticTrajectory& trajectory);
+
+/**
+ * @brief Applies gain, blur and noise to an ideal image and rounds it to 8 bits.
+ * @param ideal CV_32FC1 image from SyntheticWorld::renderView [grey levels]
+ * @param params the effects; disabled: only rounding and clamping
+ * @param seed seed of this image's gain and noise
+ * @return CV_8UC1 image
+ */
+cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, std::uint32_t seed);
+
+/**
+ * @brief Renders stereo frame @p index with the photometric effects, as written by writeSyntheticSequence.
+ * @param left, right receive CV_8UC1 images of options.width x options.height
+ */
+void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
+                          const SyntheticTrajectory& trajectory, std::size_t index, cv::Mat& left, cv::Mat& right);
+
+/// @brief What writeSyntheticSequence produced.
+struct SyntheticSequenceSummary
+{
+  std::size_t frames = 0;             ///< stereo frames written
+  double path_length = 0.0;           ///< [m]
+  double duration = 0.0;              ///< time of the last frame [s]
+  std::size_t stationary_frames = 0;  ///< see SyntheticTrajectory
+  std::size_t primitives = 0;         ///< boxes and cylinders in the town
+  double seconds = 0.0;               ///< wall time taken [s]
+};
+
+/**
+ * @brief Writes a synthetic sequence in the KITTI odometry layout (see KittiSequence):
+ *        image_0/, image_1/ (PNG), calib.txt, times.txt and poses.txt (ground truth), each file atomically.
+ * @param directory output folder, created if needed
+ * @param options the sequence
+ * @param force overwrite a non-empty folder (stale images beyond the new frame count are removed)
+ * @param progress called after each frame with (frames done, frames in all); may be empty
+ * @throws std::invalid_argument when the options do not validate
+ * @throws std::runtime_error when the folder is not empty and !force, or a file cannot be written
+ */
+SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
+                                                bool force = false,
+                                                const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace msd_vo
+
+#endif  // MSD_VO_DATASET_SYNTHETIC_SEQUENCE_H

@@ -1,0 +1,28 @@
+# Per-frame status of msd_vo's stereo odometry, published on ~info for every
+# synchronised stereo set (also for sets that were rejected before processing).
+# header.stamp: the left image's stamp; header.frame_id: the odom frame.
+Header header
+
+string status            # "ok", "first_frame", "invalid_input", "too_few_corners", "too_few_matches",
+                         # "ransac_failed", "not_converged"
+string reason            # why the status is not "ok" (empty when ok)
+bool ok                  # true when this frame's motion was estimated from the images
+bool reference_changed   # this frame became the reference frame for the next ones
+
+# Counts per pipeline step
+int32 corners_left       # FAST corners kept in the left image
+int32 corners_right      # FAST corners kept in the right image
+int32 stereo_matches     # right -> left matches on the same row
+int32 temporal_matches   # reference left -> current left matches
+int32 circular_matches   # matches whose circle over the four images closed
+int32 bucketed_matches   # matches left after bucketing
+int32 inliers            # RANSAC inliers of the final motion
+
+# Wall time per step [ms]
+float64 detect_ms        # FAST + grid, both images
+float64 describe_ms      # MSD descriptors, both images
+float64 match_ms         # kd-tree, stereo / temporal / circular matching, bucketing, refinement
+float64 estimate_ms      # triangulation, RANSAC, Gauss-Newton, covariance
+float64 total_ms         # the whole core pipeline for this frame
+float64 wrapper_ms       # the ROS wrapper's own work: message conversion, tf, publishing
+float64 latency_ms       # ROS time at publishing minus the image stamp (includes transport and queueing)

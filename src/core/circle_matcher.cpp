@@ -1,0 +1,320 @@
+#include "msd_vo/core/circle_matcher.h"
+
+#include <opencv2/flann.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace msd_vo
+{
+
+// The kd-tree is FLANN's randomised kd-tree as shipped inside OpenCV (opencv2/flann). The
+// stand-alone libflann 1.9.2 of Debian 12 shuffles its points with std::random_device while
+// building (kdtree_index.h), so two runs over the same frames would build different trees,
+// find different approximate neighbours and produce different trajectories. OpenCV's copy
+// draws from cv::theRNG(), which we seed before every build: same frames, same matches.
+struct CircleMatcher::Index
+{
+  Index(const cv::Mat& descriptors, int trees, int checks)
+    : data(reinterpret_cast<float*>(descriptors.data), descriptors.rows, descriptors.cols)
+    , tree(data, cvflann::KDTreeIndexParams(trees))
+    , search(checks)
+  {
+  }
+
+  cvflann::Matrix<float> data;
+  cvflann::KDTreeIndex<cvflann::L2<float>> tree;
+  const cvflann::SearchParams search;  // built once: it is a map of named values
+};
+
+std::string MatcherParams::validate() const
+{
+  std::ostringstream why;
+  if (kdtree_trees < 1)
+    why << "matcher/kdtree_trees must be >= 1 (got " << kdtree_trees << ")";
+  else if (kdtree_checks < 1)
+    why << "matcher/kdtree_checks must be >= 1 (got " << kdtree_checks << ")";
+  else if (knn < 2)
+    why << "matcher/knn must be >= 2 for the ratio test (got " << knn << ")";
+  else if (!(ratio > 0.0 && ratio <= 1.0))
+    why << "matcher/ratio must be in (0, 1] (got " << ratio << "); 1 switches the ratio test off";
+  else if (!(max_row_difference_px >= 0.0))
+    why << "matcher/max_row_difference_px must be >= 0 (got " << max_row_difference_px << ")";
+  else if (!(max_disparity_px > 0.0))
+    why << "matcher/max_disparity_px must be > 0 (got " << max_disparity_px << ")";
+  else if (!(temporal_window_px > 0.0) || !(initial_window_px >= temporal_window_px))
+    why << "matcher/temporal_window_px must be > 0 and matcher/initial_window_px >= it (got " << temporal_window_px
+        << " and " << initial_window_px << ")";
+  return why.str();
+}
+
+CircleMatcher::CircleMatcher(const MatcherParams& params) : params_(params)
+{
+  knn_indices_.resize(params_.knn);
+  knn_distances_.resize(params_.knn);
+}
+
+CircleMatcher::~CircleMatcher() = default;
+
+void CircleMatcher::indexCurrentLeft(const ImageFeatures& left)
+{
+  left_cur_ = &left;
+  index_.reset();
+  if (left.descriptors.empty())
+  {
+    return;
+  }
+  CV_Assert(left.descriptors.type() == CV_32F && left.descriptors.isContinuous());
+  const cv::RNG saved = cv::theRNG();
+  cv::theRNG() = cv::RNG(params_.seed);
+  index_ = std::make_unique<Index>(left.descriptors, params_.kdtree_trees, params_.kdtree_checks);
+  index_->tree.buildIndex();
+  cv::theRNG() = saved;
+}
+
+template <typename Admissible>
+bool CircleMatcher::bestMatch(const float* query, Admissible admissible, Candidate& best)
+{
+  const int k = std::min<int>(params_.knn, static_cast<int>(left_cur_->size()));
+  if (!index_ || k < 1)
+  {
+    return false;
+  }
+  cvflann::KNNResultSet<float> result(k);
+  result.init(knn_indices_.data(), knn_distances_.data());
+  index_->tree.findNeighbors(result, query, index_->search);
+
+  // Neighbours come sorted by distance. The ratio test compares the best admissible candidate
+  // with the second admissible one; when only one is in the list, the farthest neighbour
+  // returned bounds every candidate not returned from below. Without a second candidate and
+  // without such a bound (the best is the last returned, or every feature was returned) there
+  // is nothing to compare with.
+  int first = -1;
+  bool second_found = false;
+  float second_distance = knn_distances_[k - 1];
+  for (int i = 0; i < k; ++i)
+  {
+    if (!admissible(knn_indices_[i]))
+      continue;
+    if (first < 0)
+    {
+      first = i;
+    }
+    else
+    {
+      second_distance = knn_distances_[i];
+      second_found = true;
+      break;
+    }
+  }
+  if (first < 0)
+  {
+    return false;
+  }
+  const float ratio_sq = static_cast<float>(params_.ratio * params_.ratio);
+  const bool only_candidate =
+      !second_found && ((first == k - 1) || (k == static_cast<int>(left_cur_->size())));
+  if (params_.ratio < 1.0 && !only_candidate && !(knn_distances_[first] < ratio_sq * second_distance))
+  {
+    return false;
+  }
+  best.train = knn_indices_[first];
+  best.squared_distance = knn_distances_[first];
+  return true;
+}
+
+void CircleMatcher::indexRight(const ImageFeatures& right, double cell_px)
+{
+  grid_cell_ = std::max(1.0f, static_cast<float>(cell_px));
+  float max_x = 0.0f;
+  float max_y = 0.0f;
+  for (const cv::KeyPoint& k : right.keypoints)
+  {
+    max_x = std::max(max_x, k.pt.x);
+    max_y = std::max(max_y, k.pt.y);
+  }
+  grid_cols_ = static_cast<int>(max_x / grid_cell_) + 1;
+  grid_rows_ = static_cast<int>(max_y / grid_cell_) + 1;
+  // Counting sort of the features by cell: cell c holds grid_order_[grid_start_[c] .. grid_start_[c + 1]).
+  grid_start_.assign(grid_cols_ * grid_rows_ + 1, 0);
+  for (const cv::KeyPoint& k : right.keypoints)
+    ++grid_start_[cellOf(k.pt) + 1];
+  for (std::size_t c = 1; c < grid_start_.size(); ++c)
+    grid_start_[c] += grid_start_[c - 1];
+  grid_order_.resize(right.size());
+  std::vector<int>& next = grid_cursor_;
+  next.assign(grid_start_.begin(), grid_start_.end() - 1);
+  for (int i = 0; i < static_cast<int>(right.size()); ++i)
+    grid_order_[next[cellOf(right.keypoints[i].pt)]++] = i;
+}
+
+int CircleMatcher::cellOf(const cv::Point2f& p) const
+{
+  const int col = std::min(grid_cols_ - 1, std::max(0, static_cast<int>(p.x / grid_cell_)));
+  const int row = std::min(grid_rows_ - 1, std::max(0, static_cast<int>(p.y / grid_cell_)));
+  return row * grid_cols_ + col;
+}
+
+int CircleMatcher::nearestRight(const float* query, const cv::Point2f& centre, double radius_px,
+                                const ImageFeatures& right, float* squared_distance) const
+{
+  const int dims = right.descriptors.cols;
+  const double radius_sq = radius_px * radius_px;
+  const int col0 = std::max(0, static_cast<int>((centre.x - radius_px) / grid_cell_));
+  const int col1 = std::min(grid_cols_ - 1, static_cast<int>((centre.x + radius_px) / grid_cell_));
+  const int row0 = std::max(0, static_cast<int>((centre.y - radius_px) / grid_cell_));
+  const int row1 = std::min(grid_rows_ - 1, static_cast<int>((centre.y + radius_px) / grid_cell_));
+  int best = -1;
+  float best_distance = std::numeric_limits<float>::max();
+  for (int row = row0; row <= row1; ++row)
+  {
+    for (int col = col0; col <= col1; ++col)
+    {
+      const int cell = row * grid_cols_ + col;
+      for (int k = grid_start_[cell]; k < grid_start_[cell + 1]; ++k)
+      {
+        const int index = grid_order_[k];
+        const cv::Point2f d = right.keypoints[index].pt - centre;
+        if (d.x * d.x + d.y * d.y > radius_sq)
+          continue;
+        const float distance = cv::normL2Sqr(query, right.descriptors.ptr<float>(index), dims);
+        if (distance < best_distance)
+        {
+          best_distance = distance;
+          best = index;
+        }
+      }
+    }
+  }
+  *squared_distance = best_distance;
+  return best;
+}
+
+void CircleMatcher::matchStereo(const ImageFeatures& right, std::vector<StereoPair>& pairs)
+{
+  pairs.clear();
+  const std::size_t n_left = left_cur_ ? left_cur_->size() : 0;
+  if (n_left == 0 || right.size() == 0)
+  {
+    return;
+  }
+  claimed_by_.assign(n_left, -1);
+  claimed_distance_.assign(n_left, 0.0f);
+  const auto& left_kp = left_cur_->keypoints;
+  for (int r = 0; r < static_cast<int>(right.size()); ++r)
+  {
+    const cv::Point2f& pr = right.keypoints[r].pt;
+    auto on_row = [&](int l) {
+      const cv::Point2f& pl = left_kp[l].pt;
+      const double disparity = pl.x - pr.x;
+      return std::abs(pl.y - pr.y) <= params_.max_row_difference_px && disparity > 0.0 &&
+             disparity <= params_.max_disparity_px;
+    };
+    Candidate best;
+    if (!bestMatch(right.descriptors.ptr<float>(r), on_row, best))
+      continue;
+    if (!params_.mutual_check)
+    {
+      pairs.push_back({ best.train, r });
+    }
+    else if (claimed_by_[best.train] < 0 || best.squared_distance < claimed_distance_[best.train])
+    {
+      claimed_by_[best.train] = r;
+      claimed_distance_[best.train] = best.squared_distance;
+    }
+  }
+  if (params_.mutual_check)
+  {
+    for (int l = 0; l < static_cast<int>(n_left); ++l)
+    {
+      if (claimed_by_[l] >= 0)
+        pairs.push_back({ l, claimed_by_[l] });
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const StereoPair& a, const StereoPair& b) {
+    return a.left != b.left ? a.left < b.left : a.right < b.right;
+  });
+}
+
+int CircleMatcher::matchCircle(const ImageFeatures& left_ref, const ImageFeatures& right_ref,
+                               const std::vector<StereoPair>& stereo_ref,
+                               const std::vector<cv::Point2f>& predicted_left, double window_px,
+                               const ImageFeatures& right_cur, const std::vector<StereoPair>& stereo_cur, std::vector<QuadMatch>& quads)
+{
+  quads.clear();
+  const std::size_t n_left = left_cur_ ? left_cur_->size() : 0;
+  if (n_left == 0 || stereo_ref.empty() || stereo_cur.empty())
+  {
+    return 0;
+  }
+  CV_Assert(predicted_left.size() == stereo_ref.size());
+
+  indexRight(right_cur, params_.temporal_window_px);
+  right_of_left_.assign(n_left, -1);
+  for (const StereoPair& pair : stereo_cur)
+  {
+    right_of_left_[pair.left] = pair.right;
+  }
+
+  // Temporal: left_ref -> left_t, near the predicted position, one-to-one.
+  claimed_by_.assign(n_left, -1);
+  claimed_distance_.assign(n_left, 0.0f);
+  const auto& left_kp = left_cur_->keypoints;
+  const double window_sq = window_px * window_px;
+  std::vector<int> temporal(stereo_ref.size(), -1);
+  std::vector<float> temporal_distance(stereo_ref.size(), 0.0f);
+  for (int i = 0; i < static_cast<int>(stereo_ref.size()); ++i)
+  {
+    const cv::Point2f expected = predicted_left[i];
+    if (expected.x < 0.0f)
+      continue;
+    auto in_window = [&](int l) {
+      const cv::Point2f d = left_kp[l].pt - expected;
+      return d.x * d.x + d.y * d.y <= window_sq;
+    };
+    Candidate best;
+    if (!bestMatch(left_ref.descriptors.ptr<float>(stereo_ref[i].left), in_window, best))
+      continue;
+    temporal[i] = best.train;
+    temporal_distance[i] = best.squared_distance;
+    if (claimed_by_[best.train] < 0 || best.squared_distance < claimed_distance_[best.train])
+    {
+      claimed_by_[best.train] = i;
+      claimed_distance_[best.train] = best.squared_distance;
+    }
+  }
+  const float ratio_sq = static_cast<float>(params_.ratio * params_.ratio);
+  int temporal_matches = 0;
+  for (int i = 0; i < static_cast<int>(stereo_ref.size()); ++i)
+  {
+    const int l = temporal[i];
+    if (l < 0)
+      continue;
+    if (params_.mutual_check && claimed_by_[l] != i)
+      continue;
+    ++temporal_matches;
+    const int r_cur = right_of_left_[l];
+    if (r_cur < 0)
+      continue;
+    // Close the circle through the right images: among the current right features around the
+    // stereo partner of the left match, that partner must be (about) the nearest to the reference
+    // right feature's descriptor. An exact local search: the kd-tree holds the left image only.
+    const float* right_query = right_ref.descriptors.ptr<float>(stereo_ref[i].right);
+    float nearest_distance = 0.0f;
+    const int nearest = nearestRight(right_query, right_cur.keypoints[r_cur].pt, params_.temporal_window_px,
+                                     right_cur, &nearest_distance);
+    const float right_distance =
+        cv::normL2Sqr(right_query, right_cur.descriptors.ptr<float>(r_cur), right_cur.descriptors.cols);
+    // It closes when r_cur is the nearest, or no farther than the ratio test would tolerate: only a
+    // clearly more similar right feature contradicts the circle.
+    if (nearest < 0 || (nearest != r_cur && !(ratio_sq * right_distance <= nearest_distance)))
+      continue;
+    quads.push_back({ stereo_ref[i].left, stereo_ref[i].right, l, r_cur,
+                      std::sqrt(temporal_distance[i]) + std::sqrt(right_distance) });
+  }
+  return temporal_matches;
+}
+
+}  // namespace msd_vo

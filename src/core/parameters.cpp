@@ -1,0 +1,214 @@
+#include "msd_vo/core/parameters.h"
+
+#include <sstream>
+
+namespace msd_vo
+{
+
+void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
+{
+  DetectorParams& d = p.detector;
+  v.visit("detector/fast_threshold", d.fast_threshold, "FAST intensity threshold [grey levels]");
+  v.visit("detector/fast_threshold_low", d.fast_threshold_low,
+          "FAST threshold used again in grid cells with too few corners [grey levels]");
+  v.visit("detector/cell_size_px", d.cell_size_px, "grid cell edge [px]");
+  v.visit("detector/max_corners_per_cell", d.max_corners_per_cell, "strongest corners kept per cell");
+  v.visit("detector/min_corners_per_cell", d.min_corners_per_cell,
+          "cells with fewer corners are searched again with fast_threshold_low");
+  v.visit("detector/nonmax_suppression", d.nonmax_suppression, "FAST non-maximum suppression");
+
+  MsdParams& m = p.descriptor;
+  v.visit("descriptor/patch_sizes", m.patch_sizes, "MSD patch side per scale [px], odd, ascending");
+  v.visit("descriptor/sub_regions", m.sub_regions, "sub-regions per patch side (3 -> 3x3)");
+
+  MatcherParams& k = p.matcher;
+  v.visit("matcher/kdtree_trees", k.kdtree_trees, "randomised kd-trees in the FLANN index");
+  v.visit("matcher/kdtree_checks", k.kdtree_checks, "kd-tree leaves visited per query");
+  v.visit("matcher/knn", k.knn, "neighbours fetched per query before the geometric constraints");
+  v.visit("matcher/ratio", k.ratio, "ratio test: best < ratio * second best distance (1 = off)");
+  v.visit("matcher/mutual_check", k.mutual_check, "one-to-one matches only");
+  v.visit("matcher/max_row_difference_px", k.max_row_difference_px, "stereo row tolerance [px]");
+  v.visit("matcher/max_disparity_px", k.max_disparity_px, "largest stereo disparity [px]");
+  v.visit("matcher/temporal_window_px", k.temporal_window_px,
+          "temporal search radius around the predicted position [px]");
+  v.visit("matcher/initial_window_px", k.initial_window_px,
+          "temporal search radius when no motion prediction exists [px]");
+  v.visit("matcher/seed", k.seed, "seed of the kd-tree construction");
+
+  BucketingParams& b = p.bucketing;
+  v.visit("bucketing/bucket_width_px", b.bucket_width_px, "bucket width [px]");
+  v.visit("bucketing/bucket_height_px", b.bucket_height_px, "bucket height [px]");
+  v.visit("bucketing/max_per_bucket", b.max_per_bucket, "matches kept per bucket (0 = all)");
+
+  RefinementParams& r = p.refinement;
+  v.visit("refinement/enabled", r.enabled, "sub-pixel refinement of matched positions");
+  v.visit("refinement/patch_radius_px", r.patch_radius_px, "refinement patch radius [px]");
+  v.visit("refinement/max_shift_px", r.max_shift_px, "largest integer move of a refined position [px]");
+
+  EstimatorParams& e = p.estimator;
+  v.visit("estimator/ransac_iterations", e.ransac_iterations, "largest number of RANSAC samples");
+  v.visit("estimator/ransac_min_iterations", e.ransac_min_iterations, "samples drawn before RANSAC may stop early");
+  v.visit("estimator/ransac_confidence", e.ransac_confidence, "RANSAC stopping confidence (1 = never stop early)");
+  v.visit("estimator/min_sample_spread_px", e.min_sample_spread_px,
+          "minimal triangle height of a RANSAC sample in the image [px]");
+  v.visit("estimator/inlier_threshold_px", e.inlier_threshold_px, "inlier reprojection error bound [px]");
+  v.visit("estimator/min_inliers", e.min_inliers, "fewer inliers fail the frame");
+  v.visit("estimator/max_iterations", e.max_iterations, "Gauss-Newton iterations per solve");
+  v.visit("estimator/convergence_step", e.convergence_step, "Gauss-Newton step that counts as converged");
+  v.visit("estimator/refinement_rounds", e.refinement_rounds, "solve / re-select inlier rounds after RANSAC");
+  v.visit("estimator/robust_final", e.robust_final, "Huber weights in the final refinement");
+  v.visit("estimator/huber_threshold_px", e.huber_threshold_px, "Huber kernel width [px]");
+  v.visit("estimator/covariance_scale", e.covariance_scale, "factor applied to the motion covariance");
+  v.visit("estimator/residual_std_floor_px", e.residual_std_floor_px,
+          "lower bound of the residual standard deviation in the covariance [px]");
+  v.visit("estimator/reference_noise_ratio", e.reference_noise_ratio,
+          "reference-frame pixel noise relative to current-frame noise, propagated through triangulation (0 = off)");
+  v.visit("estimator/joint_refinement", e.joint_refinement,
+          "final Gauss-Newton over the motion and the 3-D points with all four observations");
+  v.visit("estimator/estimate_disparity_offset", e.estimate_disparity_offset,
+          "estimate a disparity offset of the rectified pair with the motion (needs joint_refinement)");
+  v.visit("estimator/seed", e.seed, "RANSAC random seed");
+
+  OdometryParams& o = p.odometry;
+  v.visit("odometry/reference_min_flow_px", o.reference_min_flow_px,
+          "the reference frame is kept while the median image motion is below this [px]");
+  v.visit("odometry/min_corners", o.min_corners, "fewer corners in either image fail the frame");
+  v.visit("odometry/min_matches", o.min_matches, "fewer circular matches fail the frame");
+  v.visit("odometry/min_reference_stereo_matches", o.min_reference_stereo_matches,
+          "a failed frame with this many stereo matches becomes the reference");
+  v.visit("odometry/failure_variance", o.failure_variance,
+          "variance of each motion component on a failed frame [m^2, rad^2]");
+  v.visit("odometry/parallel_stereo", o.parallel_stereo, "process the left and right image on two threads");
+  v.visit("odometry/disparity_offset_px", o.disparity_offset_px,
+          "initial disparity offset of the rectified pair: right-image u is corrected by minus this [px]");
+  v.visit("odometry/disparity_offset_std_px", o.disparity_offset_std_px,
+          "uncertainty (1 sigma) of the initial disparity offset [px]");
+  v.visit("odometry/disparity_offset_max_information", o.disparity_offset_max_information,
+          "bound on the accumulated information of the learnt disparity offset [1/px^2]");
+}
+
+namespace
+{
+
+class NameCollector : public ParameterVisitor
+{
+public:
+  void visit(const std::string& name, bool&, const char*) override
+  {
+    names.push_back(name);
+  }
+  void visit(const std::string& name, int&, const char*) override
+  {
+    names.push_back(name);
+  }
+  void visit(const std::string& name, unsigned int&, const char*) override
+  {
+    names.push_back(name);
+  }
+  void visit(const std::string& name, double&, const char*) override
+  {
+    names.push_back(name);
+  }
+  void visit(const std::string& name, std::vector<int>&, const char*) override
+  {
+    names.push_back(name);
+  }
+  std::vector<std::string> names;
+};
+
+/// Writes the parameters as nested YAML, one section per stage.
+class YamlPrinter : public ParameterVisitor
+{
+public:
+  explicit YamlPrinter(bool with_descriptions) : with_descriptions_(with_descriptions)
+  {
+  }
+
+  void visit(const std::string& name, bool& value, const char* description) override
+  {
+    key(name, description) << (value ? "true" : "false") << "\n";
+  }
+  void visit(const std::string& name, int& value, const char* description) override
+  {
+    key(name, description) << value << "\n";
+  }
+  void visit(const std::string& name, unsigned int& value, const char* description) override
+  {
+    key(name, description) << value << "\n";
+  }
+  void visit(const std::string& name, double& value, const char* description) override
+  {
+    key(name, description) << formatDouble(value) << "\n";
+  }
+  void visit(const std::string& name, std::vector<int>& value, const char* description) override
+  {
+    std::ostream& os = key(name, description);
+    os << "[";
+    for (std::size_t i = 0; i < value.size(); ++i)
+      os << (i ? ", " : "") << value[i];
+    os << "]\n";
+  }
+
+  std::ostringstream out;
+
+private:
+  std::ostream& key(const std::string& name, const char* description)
+  {
+    const std::size_t slash = name.find('/');
+    const std::string section = name.substr(0, slash);
+    if (section != section_)
+    {
+      out << (section_.empty() ? "" : "\n") << section << ":\n";
+      section_ = section;
+    }
+    if (with_descriptions_)
+      out << "  # " << description << "\n";
+    out << "  " << name.substr(slash + 1) << ": ";
+    return out;
+  }
+
+  // Shortest text that reads back to the same double, always with a decimal point: YAML 1.1
+  // (rosparam) reads "1e-08" as a string, "1.0e-08" as a number.
+  static std::string formatDouble(double value)
+  {
+    std::string text;
+    for (int precision = 6; precision <= 17; ++precision)
+    {
+      std::ostringstream candidate;
+      candidate.precision(precision);
+      candidate << value;
+      text = candidate.str();
+      if (std::stod(text) == value)
+        break;
+    }
+    if (text.find_first_of(".ni") == std::string::npos)  // not nan / inf
+    {
+      const std::size_t exponent = text.find('e');
+      text.insert(exponent == std::string::npos ? text.size() : exponent, ".0");
+    }
+    return text;
+  }
+
+  bool with_descriptions_;
+  std::string section_;
+};
+
+}  // namespace
+
+std::vector<std::string> parameterNames()
+{
+  StereoOdometryParams defaults;
+  NameCollector collector;
+  visitParameters(defaults, collector);
+  return collector.names;
+}
+
+std::string formatParameters(const StereoOdometryParams& params, bool with_descriptions)
+{
+  StereoOdometryParams copy = params;
+  YamlPrinter printer(with_descriptions);
+  visitParameters(copy, printer);
+  return printer.out.str();
+}
+
+}  // namespace msd_vo

@@ -1,0 +1,556 @@
+#include "msd_vo/core/stereo_odometry.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace msd_vo
+{
+
+namespace
+{
+
+using Clock = std::chrono::steady_clock;
+
+double millisecondsSince(Clock::time_point start)
+{
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+/// The motion @p motion scaled to a fraction @p s of its time step (rotation angle and translation).
+Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& motion, double s)
+{
+  Eigen::AngleAxisd rotation(motion.linear());
+  rotation.angle() *= s;
+  Eigen::Isometry3d scaled = Eigen::Isometry3d::Identity();
+  scaled.linear() = rotation.toRotationMatrix();
+  scaled.translation() = motion.translation() * s;
+  return scaled;
+}
+
+/// @p t with its rotation snapped back onto SO(3): products of many rotations drift off it, and
+/// Isometry3d::inverse() (a transpose) would amplify the drift frame after frame.
+Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& t)
+{
+  Eigen::Isometry3d out = t;
+  out.linear() = Eigen::Quaterniond(t.linear()).normalized().toRotationMatrix();
+  return out;
+}
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v)
+{
+  Eigen::Matrix3d m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
+/// Adjoint of an SE(3) element for tangent vectors ordered (translation, rotation).
+Covariance6d adjoint(const Eigen::Isometry3d& t)
+{
+  Covariance6d ad = Covariance6d::Zero();
+  ad.topLeftCorner<3, 3>() = t.linear();
+  ad.topRightCorner<3, 3>() = skew(t.translation()) * t.linear();
+  ad.bottomRightCorner<3, 3>() = t.linear();
+  return ad;
+}
+
+TrackingStatus trackingStatusOf(EstimateStatus status)
+{
+  switch (status)
+  {
+    case EstimateStatus::Ok:
+      return TrackingStatus::Ok;
+    case EstimateStatus::TooFewCorrespondences:
+      return TrackingStatus::TooFewMatches;
+    case EstimateStatus::RansacFailed:
+      return TrackingStatus::RansacFailed;
+    case EstimateStatus::NotConverged:
+      return TrackingStatus::NotConverged;
+    case EstimateStatus::InvalidInput:
+      break;
+  }
+  return TrackingStatus::InvalidInput;
+}
+
+}  // namespace
+
+const char* toString(TrackingStatus status)
+{
+  switch (status)
+  {
+    case TrackingStatus::Ok:
+      return "ok";
+    case TrackingStatus::FirstFrame:
+      return "first_frame";
+    case TrackingStatus::InvalidInput:
+      return "invalid_input";
+    case TrackingStatus::TooFewCorners:
+      return "too_few_corners";
+    case TrackingStatus::TooFewMatches:
+      return "too_few_matches";
+    case TrackingStatus::RansacFailed:
+      return "ransac_failed";
+    case TrackingStatus::NotConverged:
+      return "not_converged";
+  }
+  return "unknown";
+}
+
+std::string OdometryParams::validate() const
+{
+  std::ostringstream why;
+  if (!(reference_min_flow_px >= 0.0))
+    why << "odometry/reference_min_flow_px must be >= 0 (got " << reference_min_flow_px << ")";
+  else if (min_corners < 3)
+    why << "odometry/min_corners must be >= 3 (got " << min_corners << ")";
+  else if (min_matches < 3)
+    why << "odometry/min_matches must be >= 3 (got " << min_matches << ")";
+  else if (min_reference_stereo_matches < min_matches)
+    why << "odometry/min_reference_stereo_matches must be >= odometry/min_matches (got "
+        << min_reference_stereo_matches << " < " << min_matches << ")";
+  else if (!(failure_variance > 0.0) || !std::isfinite(failure_variance))
+    why << "odometry/failure_variance must be finite and > 0 (got " << failure_variance << ")";
+  else if (!std::isfinite(disparity_offset_px) || std::abs(disparity_offset_px) > 5.0)
+    why << "odometry/disparity_offset_px must be within +-5 px (got " << disparity_offset_px << ")";
+  else if (!(disparity_offset_std_px > 0.0) || !std::isfinite(disparity_offset_std_px))
+    why << "odometry/disparity_offset_std_px must be finite and > 0 (got " << disparity_offset_std_px << ")";
+  else if (!(disparity_offset_max_information >= 1.0 / (disparity_offset_std_px * disparity_offset_std_px)) ||
+           !std::isfinite(disparity_offset_max_information))
+    why << "odometry/disparity_offset_max_information must be finite and >= 1 / disparity_offset_std_px^2 (got "
+        << disparity_offset_max_information << ")";
+  return why.str();
+}
+
+std::string StereoOdometryParams::validate() const
+{
+  for (const std::string& why : { detector.validate(), descriptor.validate(), matcher.validate(),
+                                  bucketing.validate(), refinement.validate(), estimator.validate(),
+                                  odometry.validate() })
+  {
+    if (!why.empty())
+      return why;
+  }
+  if (odometry.min_matches < estimator.min_inliers)
+  {
+    std::ostringstream why;
+    why << "odometry/min_matches (" << odometry.min_matches << ") must be >= estimator/min_inliers ("
+        << estimator.min_inliers << ")";
+    return why.str();
+  }
+  return {};
+}
+
+struct StereoOdometry::Frame
+{
+  cv::Mat image[2];
+  ImageFeatures features[2];
+  cv::Mat descriptor_storage[2];
+  std::vector<StereoPair> stereo;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  Covariance6d pose_covariance = Covariance6d::Zero();
+};
+
+// Detection and description of one camera's image; the left and right workers share nothing,
+// so they can run on two threads.
+struct StereoOdometry::ImageWorker
+{
+  ImageWorker(const DetectorParams& detector_params, const MsdParams& descriptor_params)
+    : detector(detector_params), descriptor(descriptor_params)
+  {
+  }
+
+  void run(const cv::Mat& image, ImageFeatures& features, cv::Mat& storage)
+  {
+    const Clock::time_point start = Clock::now();
+    detector.detect(image, descriptor.borderPx(), features.keypoints);
+    detect_ms = millisecondsSince(start);
+    const Clock::time_point described = Clock::now();
+    // The descriptors live in rows of a buffer that only grows: no reallocation (and page
+    // faults) every time the corner count changes.
+    const int rows = static_cast<int>(features.keypoints.size());
+    if (storage.rows < rows || storage.cols != descriptor.dimension())
+      storage.create(std::max(rows, storage.rows + storage.rows / 2), descriptor.dimension(), CV_32F);
+    features.descriptors = storage.rowRange(0, rows);
+    descriptor.computeIntegralImages(image);
+    descriptor.describe(features.keypoints, features.descriptors);
+    describe_ms = millisecondsSince(described);
+  }
+
+  FeatureDetector detector;
+  MsdDescriptor descriptor;
+  double detect_ms = 0.0;
+  double describe_ms = 0.0;
+};
+
+StereoOdometry::StereoOdometry(const StereoCamera& camera, const StereoOdometryParams& params)
+  : current_(std::make_unique<Frame>()), reference_(std::make_unique<Frame>())
+{
+  const std::string bad_camera = camera.validate();
+  if (!bad_camera.empty())
+    throw std::invalid_argument(bad_camera);
+  camera_ = camera;
+  setParams(params);
+}
+
+StereoOdometry::~StereoOdometry() = default;
+
+void StereoOdometry::setParams(const StereoOdometryParams& params)
+{
+  const std::string bad = params.validate();
+  if (!bad.empty())
+    throw std::invalid_argument(bad);
+  params_ = params;
+  for (auto& worker : workers_)
+    worker = std::make_unique<ImageWorker>(params_.detector, params_.descriptor);
+  matcher_ = std::make_unique<CircleMatcher>(params_.matcher);
+  estimator_ = std::make_unique<StereoMotionEstimator>(params_.estimator);
+  disparity_offset_ = params_.odometry.disparity_offset_px;
+  disparity_offset_information_ = 1.0 / (params_.odometry.disparity_offset_std_px * params_.odometry.disparity_offset_std_px);
+  has_reference_ = false;
+  has_last_frame_ = false;
+  has_velocity_ = false;
+}
+
+void StereoOdometry::setCamera(const StereoCamera& camera)
+{
+  const std::string bad = camera.validate();
+  if (!bad.empty())
+    throw std::invalid_argument(bad);
+  if (camera.fx == camera_.fx && camera.fy == camera_.fy && camera.cx == camera_.cx && camera.cy == camera_.cy &&
+      camera.baseline == camera_.baseline)
+    return;
+  camera_ = camera;
+  disparity_offset_ = params_.odometry.disparity_offset_px;
+  disparity_offset_information_ = 1.0 / (params_.odometry.disparity_offset_std_px * params_.odometry.disparity_offset_std_px);
+  has_reference_ = false;
+  has_last_frame_ = false;
+  has_velocity_ = false;
+}
+
+void StereoOdometry::reset()
+{
+  has_reference_ = false;
+  has_last_frame_ = false;
+  has_velocity_ = false;
+  pose_ = Eigen::Isometry3d::Identity();
+  pose_covariance_.setZero();
+}
+
+void StereoOdometry::setPose(const Eigen::Isometry3d& pose)
+{
+  if (has_reference_)
+  {
+    reference_->pose = orthonormalized(pose * pose_.inverse() * reference_->pose);
+    reference_->pose_covariance.setZero();
+  }
+  pose_ = orthonormalized(pose);
+  pose_covariance_.setZero();
+}
+
+std::string StereoOdometry::checkInput(const cv::Mat& left, const cv::Mat& right, double stamp) const
+{
+  std::ostringstream why;
+  const int min_side = 2 * workers_[0]->descriptor.borderPx() + 1;
+  if (left.empty() || right.empty())
+    why << (left.empty() ? "left" : "right") << " image is empty";
+  else if (left.type() != CV_8UC1 || right.type() != CV_8UC1)
+    why << (left.type() != CV_8UC1 ? "left" : "right") << " image is not 8-bit grey (CV_8UC1); convert it first";
+  else if (left.size() != right.size())
+    why << "left and right images differ in size (" << left.cols << "x" << left.rows << " vs " << right.cols << "x"
+        << right.rows << ")";
+  else if (left.cols < min_side || left.rows < min_side)
+    why << "images of " << left.cols << "x" << left.rows << " px are too small for the largest MSD patch (need at least "
+        << min_side << " px each way)";
+  else if (!std::isfinite(stamp))
+    why << "stamp is not finite";
+  else if (has_last_frame_ && stamp == last_stamp_)
+    why << "stamp " << stamp << " s repeats the previous frame's";
+  return why.str();
+}
+
+void StereoOdometry::extractFeatures(FrameResult& result)
+{
+  if (params_.odometry.parallel_stereo)
+  {
+    std::thread right_thread(
+        [this] { workers_[1]->run(current_->image[1], current_->features[1], current_->descriptor_storage[1]); });
+    workers_[0]->run(current_->image[0], current_->features[0], current_->descriptor_storage[0]);
+    right_thread.join();
+    result.times.detect_ms = std::max(workers_[0]->detect_ms, workers_[1]->detect_ms);
+    result.times.describe_ms = std::max(workers_[0]->describe_ms, workers_[1]->describe_ms);
+  }
+  else
+  {
+    for (int camera = 0; camera < 2; ++camera)
+      workers_[camera]->run(current_->image[camera], current_->features[camera], current_->descriptor_storage[camera]);
+    result.times.detect_ms = workers_[0]->detect_ms + workers_[1]->detect_ms;
+    result.times.describe_ms = workers_[0]->describe_ms + workers_[1]->describe_ms;
+  }
+  result.counts.corners_left = static_cast<int>(current_->features[0].size());
+  result.counts.corners_right = static_cast<int>(current_->features[1].size());
+}
+
+FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, double stamp)
+{
+  const Clock::time_point start = Clock::now();
+  FrameResult result;
+  result.stamp = stamp;
+  result.disparity_offset_px = disparity_offset_;
+  result.pose = pose_;
+  result.pose_covariance = pose_covariance_;
+  result.motion_covariance = Covariance6d::Identity() * params_.odometry.failure_variance;
+
+  result.reason = checkInput(left, right, stamp);
+  if (!result.reason.empty())
+  {
+    result.status = TrackingStatus::InvalidInput;
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+  std::string restart_reason;
+  if (has_last_frame_ && stamp < last_stamp_)
+  {
+    std::ostringstream why;
+    why << "time went backwards (" << last_stamp_ << " s -> " << stamp << " s): odometry reset";
+    restart_reason = why.str();
+    reset();
+    result.pose = pose_;
+    result.pose_covariance = pose_covariance_;
+  }
+  left.copyTo(current_->image[0]);
+  right.copyTo(current_->image[1]);
+
+  extractFeatures(result);
+  current_->stereo.clear();  // an older frame's pairs: they must not make a frame without corners the reference
+  const Clock::time_point matching = Clock::now();
+  if (result.counts.corners_left < params_.odometry.min_corners ||
+      result.counts.corners_right < params_.odometry.min_corners)
+  {
+    std::ostringstream why;
+    why << "too few corners (left " << result.counts.corners_left << ", right " << result.counts.corners_right
+        << ", need " << params_.odometry.min_corners << "): textureless, dark or blurred images?";
+    fail(result, TrackingStatus::TooFewCorners, why.str());
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+  matcher_->indexCurrentLeft(current_->features[0]);
+  matcher_->matchStereo(current_->features[1], current_->stereo);
+  result.counts.stereo_matches = static_cast<int>(current_->stereo.size());
+
+  if (!has_last_frame_)
+  {
+    result.status = TrackingStatus::FirstFrame;
+    result.reason = restart_reason;
+    result.motion_covariance.setZero();
+    result.times.match_ms = millisecondsSince(matching);
+    finish(result, pose_, Eigen::Isometry3d::Identity());
+    makeReference(result);
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+  if (!has_reference_)
+  {
+    result.times.match_ms = millisecondsSince(matching);
+    fail(result, TrackingStatus::TooFewMatches, "no usable reference frame yet (the previous frames had too few stereo matches)");
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+
+  Eigen::Isometry3d prior;
+  predictReference(stamp, predicted_, prior);
+  const double window =
+      has_velocity_ ? params_.matcher.temporal_window_px : params_.matcher.initial_window_px;
+  result.counts.temporal_matches = matcher_->matchCircle(reference_->features[0], reference_->features[1],
+                                                         reference_->stereo, predicted_, window, current_->features[1],
+                                                         current_->stereo,
+                                                         quads_);
+  result.counts.circular_matches = static_cast<int>(quads_.size());
+  selectBuckets(quads_, current_->features[0], current_->image[0].size(), params_.bucketing, bucketed_);
+  buildCorrespondences(bucketed_);
+  result.counts.bucketed_matches = static_cast<int>(correspondences_.size());
+  result.times.match_ms = millisecondsSince(matching);
+
+  const Clock::time_point estimating = Clock::now();
+  if (result.counts.bucketed_matches < params_.odometry.min_matches)
+  {
+    std::ostringstream why;
+    why << "too few circular matches (" << result.counts.bucketed_matches << ", need "
+        << params_.odometry.min_matches << ")";
+    fail(result, TrackingStatus::TooFewMatches, why.str());
+    result.times.estimate_ms = millisecondsSince(estimating);
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+  const MotionEstimate estimate =
+      estimator_->estimate(camera_, correspondences_, prior, disparity_offset_information_);
+  result.counts.inliers = static_cast<int>(estimate.inliers.size());
+  if (estimate.status != EstimateStatus::Ok)
+  {
+    fail(result, trackingStatusOf(estimate.status), estimate.reason);
+    result.times.estimate_ms = millisecondsSince(estimating);
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
+
+  // The estimator's covariance is of a left perturbation of cur_from_ref; to first order that is
+  // (minus) a right perturbation of its inverse, ref_from_cur, in the current camera frame.
+  const Eigen::Isometry3d ref_from_cur = orthonormalized(estimate.cur_from_ref).inverse();
+  const Eigen::Isometry3d pose = orthonormalized(reference_->pose * ref_from_cur);
+  const Covariance6d ad = adjoint(estimate.cur_from_ref);
+  result.status = TrackingStatus::Ok;
+  if (estimate.disparity_offset_information > 0.0)
+  {
+    // The estimator returns the correction with the earlier frames as its prior: adopt it, and
+    // add this frame's information, bounded so that the estimate keeps following slow changes.
+    disparity_offset_ += estimate.disparity_offset_px;
+    disparity_offset_information_ = std::min(disparity_offset_information_ + estimate.disparity_offset_information,
+                                             params_.odometry.disparity_offset_max_information);
+  }
+  result.motion_covariance = estimate.covariance;
+  result.pose_covariance = ad * reference_->pose_covariance * ad.transpose() + estimate.covariance;
+
+  std::vector<float> flow;
+  flow.reserve(estimate.inliers.size());
+  result.inlier_points.reserve(estimate.inliers.size());
+  for (int i : estimate.inliers)
+  {
+    const StereoCorrespondence& c = correspondences_[i];
+    result.inlier_points.push_back(estimate.cur_from_ref * c.point_ref);
+    result.inlier_pixels_current.emplace_back(static_cast<float>(c.left.x()), static_cast<float>(c.left.y()));
+    result.inlier_pixels_reference.push_back(reference_pixels_[i]);
+    flow.push_back((result.inlier_pixels_current.back() - reference_pixels_[i]).norm());
+  }
+  std::nth_element(flow.begin(), flow.begin() + flow.size() / 2, flow.end());
+  const double median_flow = flow.empty() ? 0.0 : flow[flow.size() / 2];
+
+  const double dt = stamp - last_stamp_;
+  const Eigen::Isometry3d motion = orthonormalized(pose_.inverse() * pose);
+  finish(result, pose, motion);
+  last_motion_ = motion;
+  last_motion_dt_ = dt;
+  has_velocity_ = true;
+  if (median_flow >= params_.odometry.reference_min_flow_px)
+    makeReference(result);
+  result.disparity_offset_px = disparity_offset_;
+  result.times.estimate_ms = millisecondsSince(estimating);
+  result.times.total_ms = millisecondsSince(start);
+  return result;
+}
+
+Eigen::Isometry3d StereoOdometry::constantVelocityMotion(double stamp) const
+{
+  if (!has_velocity_ || !(last_motion_dt_ > 0.0))
+    return Eigen::Isometry3d::Identity();
+  // The last good motion, scaled to this frame's time step (dropped frames make it longer); the
+  // clamp keeps a long gap from extrapolating far.
+  const double scale = std::min(3.0, (stamp - last_stamp_) / last_motion_dt_);
+  return scaleMotion(last_motion_, scale);
+}
+
+void StereoOdometry::predictReference(double stamp, std::vector<cv::Point2f>& predicted,
+                                      Eigen::Isometry3d& cur_from_ref_prior) const
+{
+  const Eigen::Isometry3d world_from_cur = pose_ * constantVelocityMotion(stamp);
+  cur_from_ref_prior = orthonormalized(world_from_cur.inverse() * reference_->pose);
+
+  const std::vector<cv::KeyPoint>& left = reference_->features[0].keypoints;
+  const std::vector<cv::KeyPoint>& right = reference_->features[1].keypoints;
+  const cv::Size size = reference_->image[0].size();
+  predicted.resize(reference_->stereo.size());
+  for (std::size_t i = 0; i < reference_->stereo.size(); ++i)
+  {
+    const cv::Point2f& pl = left[reference_->stereo[i].left].pt;
+    if (!has_velocity_)
+    {
+      predicted[i] = pl;
+      continue;
+    }
+    const double disparity = pl.x - right[reference_->stereo[i].right].pt.x + disparity_offset_;
+    const Eigen::Vector3d point = cur_from_ref_prior * camera_.triangulate(pl.x, pl.y, disparity);
+    predicted[i] = cv::Point2f(-1.0f, -1.0f);
+    if (point.z() <= 0.0)
+      continue;
+    const Eigen::Vector2d uv = camera_.projectLeft(point);
+    if (uv.x() >= 0.0 && uv.y() >= 0.0 && uv.x() < size.width && uv.y() < size.height)
+      predicted[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+  }
+}
+
+void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
+{
+  correspondences_.clear();
+  reference_pixels_.clear();
+  const auto& left_ref = reference_->features[0].keypoints;
+  const auto& right_ref = reference_->features[1].keypoints;
+  const auto& left_cur = current_->features[0].keypoints;
+  const auto& right_cur = current_->features[1].keypoints;
+  const cv::Mat& anchor_image = current_->image[0];
+  for (const QuadMatch& quad : quads)
+  {
+    // Every position is refined against the patch of the current left corner, so the four
+    // observations are of one scene point (see subpixel_refinement.h).
+    const cv::Point anchor = left_cur[quad.left_cur].pt;
+    cv::Point2f pl_ref = left_ref[quad.left_ref].pt;
+    cv::Point2f pr_ref = right_ref[quad.right_ref].pt;
+    cv::Point2f pr_cur = right_cur[quad.right_cur].pt;
+    if (params_.refinement.enabled)
+    {
+      refineMatch(anchor_image, anchor, reference_->image[0], left_ref[quad.left_ref].pt, params_.refinement, pl_ref);
+      refineMatch(anchor_image, anchor, reference_->image[1], right_ref[quad.right_ref].pt, params_.refinement, pr_ref);
+      refineMatch(anchor_image, anchor, current_->image[1], right_cur[quad.right_cur].pt, params_.refinement, pr_cur);
+    }
+    // Undo the disparity offset learnt so far (see OdometryParams::disparity_offset_px).
+    pr_ref.x -= static_cast<float>(disparity_offset_);
+    pr_cur.x -= static_cast<float>(disparity_offset_);
+    const double disparity = pl_ref.x - pr_ref.x;
+    if (!(disparity > 0.0))
+      continue;
+    StereoCorrespondence c;
+    c.point_ref = camera_.triangulate(pl_ref.x, 0.5 * (pl_ref.y + pr_ref.y), disparity);
+    c.left = Eigen::Vector2d(anchor.x, anchor.y);
+    c.right = Eigen::Vector2d(pr_cur.x, pr_cur.y);
+    c.ref_left = Eigen::Vector2d(pl_ref.x, pl_ref.y);
+    c.ref_right = Eigen::Vector2d(pr_ref.x, pr_ref.y);
+    correspondences_.push_back(c);
+    reference_pixels_.emplace_back(pl_ref.x, pl_ref.y);
+  }
+}
+
+void StereoOdometry::fail(FrameResult& result, TrackingStatus status, const std::string& reason)
+{
+  result.status = status;
+  result.reason = reason;
+  const Eigen::Isometry3d motion = has_last_frame_ ? constantVelocityMotion(result.stamp) : Eigen::Isometry3d::Identity();
+  const Covariance6d lost = Covariance6d::Identity() * params_.odometry.failure_variance;
+  result.motion_covariance = lost;
+  result.pose_covariance = pose_covariance_ + lost;
+  finish(result, orthonormalized(pose_ * motion), motion);
+  if (static_cast<int>(current_->stereo.size()) >= params_.odometry.min_reference_stereo_matches)
+  {
+    makeReference(result);
+  }
+}
+
+void StereoOdometry::finish(FrameResult& result, const Eigen::Isometry3d& pose, const Eigen::Isometry3d& motion)
+{
+  result.pose = pose;
+  result.motion = motion;
+  pose_ = pose;
+  pose_covariance_ = result.pose_covariance;
+  last_stamp_ = result.stamp;
+  has_last_frame_ = true;
+}
+
+void StereoOdometry::makeReference(FrameResult& result)
+{
+  std::swap(current_, reference_);
+  reference_->pose = pose_;
+  reference_->pose_covariance = pose_covariance_;
+  has_reference_ = true;
+  result.reference_changed = true;
+}
+
+}  // namespace msd_vo

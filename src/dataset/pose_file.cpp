@@ -1,0 +1,174 @@
+#include "msd_vo/dataset/pose_file.h"
+
+#include "msd_vo/dataset/atomic_file.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace msd_vo
+{
+namespace
+{
+
+constexpr int kPoseValues = 12;
+// Loose enough for files written with 6-7 significant digits (the KITTI ground
+// truth) or from float matrices, tight enough to reject a scrambled matrix.
+constexpr double kRotationTolerance = 1e-4;
+
+bool isBlank(const std::string& line)
+{
+  return line.find_first_not_of(" \t") == std::string::npos;
+}
+
+void appendNumber(std::string& out, double value)
+{
+  // std::to_chars without a precision gives the shortest text that reads back
+  // to the same double, and unlike printf it ignores the C locale.
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::scientific);
+  out.append(buffer, result.ptr);
+}
+
+}  // namespace
+
+std::vector<std::string> readTextLines(const std::string& path)
+{
+  std::ifstream in(path, std::ios::in | std::ios::binary);
+  if (!in)
+  {
+    throw std::runtime_error("cannot read '" + path + "': the file does not exist or is not readable");
+  }
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(in, line))
+  {
+    if (!line.empty() && line.back() == '\r')
+    {
+      line.pop_back();
+    }
+    lines.push_back(line);
+  }
+  if (in.bad())
+  {
+    throw std::runtime_error("cannot read '" + path + "': read error");
+  }
+  return lines;
+}
+
+std::vector<double> parseNumbers(const std::string& text, const std::string& where)
+{
+  std::vector<double> values;
+  std::size_t position = 0;
+  while (true)
+  {
+    position = text.find_first_not_of(" \t", position);
+    if (position == std::string::npos)
+    {
+      break;
+    }
+    std::size_t end = text.find_first_of(" \t", position);
+    if (end == std::string::npos)
+    {
+      end = text.size();
+    }
+    const char* first = text.data() + position;
+    const char* last = text.data() + end;
+    // from_chars rejects a leading '+', which printf("%+e") and some tools write.
+    const char* number = (*first == '+' && last - first > 1) ? first + 1 : first;
+    double value = 0.0;
+    const auto result = std::from_chars(number, last, value);
+    if (result.ec == std::errc::result_out_of_range)
+    {
+      // Underflow to a denormal or zero is harmless (the KITTI raw ground truth
+      // holds 4.97e-60); overflow is reported as not finite by the callers.
+      value = std::strtod(std::string(number, last).c_str(), nullptr);
+    }
+    else if (result.ec != std::errc() || result.ptr != last)
+    {
+      throw std::runtime_error(where + ": '" + std::string(first, last) + "' is not a number");
+    }
+    values.push_back(value);
+    position = end;
+  }
+  return values;
+}
+
+std::vector<Eigen::Isometry3d> readPoseFile(const std::string& path)
+{
+  const std::vector<std::string> lines = readTextLines(path);
+  std::size_t count = lines.size();
+  while (count > 0 && isBlank(lines[count - 1]))
+  {
+    --count;
+  }
+  if (count == 0)
+  {
+    throw std::runtime_error("pose file '" + path + "' is empty: expected one line of 12 numbers per frame");
+  }
+  std::vector<Eigen::Isometry3d> poses;
+  poses.reserve(count);
+  for (std::size_t i = 0; i < count; ++i)
+  {
+    const std::string where = path + ":" + std::to_string(i + 1);
+    if (isBlank(lines[i]))
+    {
+      throw std::runtime_error(where + ": blank line inside the pose file (line i must hold the pose of frame i-1)");
+    }
+    const std::vector<double> values = parseNumbers(lines[i], where);
+    if (values.size() != kPoseValues)
+    {
+      throw std::runtime_error(where + ": expected 12 numbers (a 3x4 row-major pose [R|t]), found " +
+                               std::to_string(values.size()));
+    }
+    Eigen::Matrix4d matrix = Eigen::Matrix4d::Identity();
+    for (int k = 0; k < kPoseValues; ++k)
+    {
+      if (!std::isfinite(values[k]))
+      {
+        throw std::runtime_error(where + ": value " + std::to_string(k + 1) + " is not finite");
+      }
+      matrix(k / 4, k % 4) = values[k];
+    }
+    const Eigen::Matrix3d rotation = matrix.topLeftCorner<3, 3>();
+    const double error = (rotation.transpose() * rotation - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (error > kRotationTolerance || rotation.determinant() < 0.0)
+    {
+      std::ostringstream why;
+      why << where << ": the rotation part is not a rotation matrix (|R^T R - I| = " << error
+          << ", det R = " << rotation.determinant() << "); is this a 3x4 row-major [R|t] pose?";
+      throw std::runtime_error(why.str());
+    }
+    Eigen::Isometry3d pose;
+    pose.matrix() = matrix;
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+void writePoseFile(const std::string& path, const std::vector<Eigen::Isometry3d>& poses)
+{
+  AtomicFile file(path);
+  std::string line;
+  for (const Eigen::Isometry3d& pose : poses)
+  {
+    line.clear();
+    const Eigen::Matrix4d& matrix = pose.matrix();
+    for (int k = 0; k < kPoseValues; ++k)
+    {
+      if (k > 0)
+      {
+        line.push_back(' ');
+      }
+      appendNumber(line, matrix(k / 4, k % 4));
+    }
+    line.push_back('\n');
+    file.stream() << line;
+  }
+  file.commit();
+}
+
+}  // namespace msd_vo

@@ -1,0 +1,211 @@
+// refineMatch on a smooth random texture shifted by known sub-pixel amounts, at the borders and
+// on flat patches.
+
+#include "msd_vo/core/subpixel_refinement.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <vector>
+
+namespace msd_vo
+{
+namespace
+{
+
+/// A smooth random texture (white noise blurred with sigma @p blur_px, stretched to 20..235),
+/// as float so that shifted copies can be rendered before rounding.
+cv::Mat smoothTexture(int width, int height, std::uint64_t seed, double blur_px = 1.5)
+{
+  cv::Mat noise(height, width, CV_32F);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 255.0);
+  cv::Mat smooth;
+  cv::GaussianBlur(noise, smooth, cv::Size(0, 0), blur_px);
+  cv::normalize(smooth, smooth, 20.0, 235.0, cv::NORM_MINMAX);
+  return smooth;
+}
+
+/// @p image moved by (dx, dy) px: the content at p appears at p + (dx, dy); bilinear, 8-bit.
+cv::Mat shifted(const cv::Mat& image, double dx, double dy)
+{
+  const cv::Mat m = (cv::Mat_<double>(2, 3) << 1.0, 0.0, dx, 0.0, 1.0, dy);
+  cv::Mat out;
+  cv::warpAffine(image, out, m, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::Mat out8;
+  out.convertTo(out8, CV_8U);
+  return out8;
+}
+
+cv::Mat to8(const cv::Mat& image)
+{
+  cv::Mat out;
+  image.convertTo(out, CV_8U);
+  return out;
+}
+
+double median(std::vector<double> values)
+{
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+struct Shift
+{
+  double dx;
+  double dy;
+};
+
+class RefineShift : public ::testing::TestWithParam<Shift>
+{
+};
+
+// The pipeline refines at corners, so the test does too: about 150 corners of the texture (at
+// least 10 px from the border), each matched at the integer position nearest to the truth.
+//
+// Measured when the test was written (the line printed below), over the five shifts: median error
+// per axis <= 0.084 px, 80 % of the corners within 0.09..0.32 px, RMS 0.07..0.25 px, i.e.
+// 0.34..0.43 of the integer positions' RMS; single corners off by up to 0.16..0.76 px. The
+// 3-point parabola on a 7 x 7 patch is not more precise than that: the costs at -1 and +1 px sum
+// over different pixels, and it locks towards integer positions near half-pixel shifts. The
+// bounds below leave some margin; without the parabola step (integer positions) every shift but
+// (0, 0) fails them.
+TEST_P(RefineShift, RecoversTheShift)
+{
+  const Shift shift = GetParam();
+  const cv::Mat texture = smoothTexture(160, 120, 7);
+  const cv::Mat anchor = to8(texture);
+  // A brightness offset between the images: the zero-mean cost must not care.
+  const cv::Mat target = shifted(texture, shift.dx, shift.dy) + cv::Scalar(12);
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(anchor, corners, 200, 0.01, 6.0);
+  const RefinementParams params;
+  std::vector<double> error_x;
+  std::vector<double> error_y;
+  std::vector<double> error;
+  double refined_sq = 0.0;
+  double integer_sq = 0.0;
+  for (const cv::Point2f& corner : corners)
+  {
+    const cv::Point anchor_point(cvRound(corner.x), cvRound(corner.y));
+    if (anchor_point.x < 10 || anchor_point.y < 10 || anchor_point.x >= 150 || anchor_point.y >= 110)
+      continue;
+    const cv::Point2d truth(anchor_point.x + shift.dx, anchor_point.y + shift.dy);
+    const cv::Point start(static_cast<int>(std::lround(truth.x)), static_cast<int>(std::lround(truth.y)));
+    cv::Point2f refined;
+    ASSERT_TRUE(refineMatch(anchor, anchor_point, target, start, params, refined)) << "at " << anchor_point;
+    error_x.push_back(refined.x - truth.x);
+    error_y.push_back(refined.y - truth.y);
+    error.push_back(std::hypot(error_x.back(), error_y.back()));
+    refined_sq += error.back() * error.back();
+    integer_sq += std::pow(start.x - truth.x, 2) + std::pow(start.y - truth.y, 2);
+  }
+  ASSERT_GT(error.size(), 100u);
+  const double n = static_cast<double>(error.size());
+  std::sort(error.begin(), error.end());
+  const double refined_rms = std::sqrt(refined_sq / n);
+  const double integer_rms = std::sqrt(integer_sq / n);
+  std::cout << "shift (" << shift.dx << ", " << shift.dy << ") px, " << error.size() << " corners: median error "
+            << median(error_x) << ", " << median(error_y) << " px, 80 % within " << error[error.size() * 8 / 10]
+            << " px, largest " << error.back() << " px, RMS " << refined_rms << " px (integer positions "
+            << integer_rms << " px)\n";
+  EXPECT_LT(std::abs(median(error_x)), 0.1);
+  EXPECT_LT(std::abs(median(error_y)), 0.1);
+  EXPECT_LT(error[error.size() * 8 / 10], 0.4) << "80th percentile of the error";
+  if (integer_rms > 0.0)
+  {
+    EXPECT_LT(refined_rms, 0.6 * integer_rms) << "refinement must cut the error of integer positions";
+  }
+  else
+  {
+    EXPECT_LT(refined_rms, 0.12);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SubPixelShifts, RefineShift,
+                         ::testing::Values(Shift{ 0.3, -0.2 }, Shift{ -0.4, 0.45 }, Shift{ 0.0, 0.0 },
+                                           Shift{ 0.1, 0.25 }, Shift{ 0.5, 0.0 }));
+
+TEST(RefineMatch, SlidesToTheMinimumFromAnOffCorner)
+{
+  // The matched corner is 2 px (x) and 1 px (y) away from the true position 1.3, -0.2 px off:
+  // the integer search must walk there (max_shift_px = 2) and then refine.
+  const cv::Mat texture = smoothTexture(160, 120, 8);
+  const cv::Mat anchor = to8(texture);
+  const cv::Mat target = shifted(texture, 1.3, -0.2);
+  const cv::Point anchor_point(80, 60);
+  cv::Point2f refined;
+  ASSERT_TRUE(refineMatch(anchor, anchor_point, target, cv::Point(79, 61), RefinementParams(), refined));
+  EXPECT_NEAR(refined.x, 81.3, 0.25);
+  EXPECT_NEAR(refined.y, 59.8, 0.25);
+
+  // Not allowed to move that far: no minimum near the corner.
+  RefinementParams short_leash;
+  short_leash.max_shift_px = 1;
+  EXPECT_FALSE(refineMatch(anchor, anchor_point, target, cv::Point(78, 61), short_leash, refined));
+  EXPECT_EQ(refined, cv::Point2f(78.0f, 61.0f));
+}
+
+TEST(RefineMatch, FlatPatchReturnsFalseAndTheStart)
+{
+  const cv::Mat flat(100, 100, CV_8U, cv::Scalar(128));
+  const cv::Mat other_flat(100, 100, CV_8U, cv::Scalar(90));
+  cv::Point2f refined(-1.0f, -1.0f);
+  EXPECT_FALSE(refineMatch(flat, cv::Point(50, 50), other_flat, cv::Point(48, 52), RefinementParams(), refined));
+  EXPECT_EQ(refined, cv::Point2f(48.0f, 52.0f));
+}
+
+TEST(RefineMatch, PatchAtTheBorderReturnsFalseAndTheStart)
+{
+  const cv::Mat texture = to8(smoothTexture(100, 80, 9));
+  const RefinementParams params;  // radius 3, shift 2: the target needs a margin of 6 px
+  cv::Point2f refined;
+  // Target too close to each border.
+  for (const cv::Point& start : { cv::Point(5, 40), cv::Point(94, 40), cv::Point(50, 5), cv::Point(50, 74) })
+  {
+    EXPECT_FALSE(refineMatch(texture, cv::Point(50, 40), texture, start, params, refined)) << start;
+    EXPECT_EQ(refined, cv::Point2f(start)) << start;
+  }
+  // Anchor too close to the border (margin 3 px).
+  EXPECT_FALSE(refineMatch(texture, cv::Point(2, 40), texture, cv::Point(50, 40), params, refined));
+  EXPECT_EQ(refined, cv::Point2f(50.0f, 40.0f));
+  // The smallest margins that work (same image: the answer is the start, up to the parabola's
+  // imprecision).
+  EXPECT_TRUE(refineMatch(texture, cv::Point(3, 3), texture, cv::Point(3, 3), [] {
+    RefinementParams p;
+    p.max_shift_px = 0;
+    p.patch_radius_px = 2;
+    return p;
+  }(), refined));
+  EXPECT_TRUE(refineMatch(texture, cv::Point(50, 40), texture, cv::Point(50, 40), params, refined));
+  EXPECT_NEAR(refined.x, 50.0f, 0.1);
+  EXPECT_NEAR(refined.y, 40.0f, 0.1);
+  EXPECT_TRUE(refineMatch(texture, cv::Point(93, 73), texture, cv::Point(93, 73), params, refined));
+  EXPECT_FALSE(refineMatch(texture, cv::Point(94, 73), texture, cv::Point(94, 73), params, refined));
+}
+
+TEST(RefinementParams, ValidateNamesTheBadField)
+{
+  EXPECT_EQ(RefinementParams().validate(), "");
+  RefinementParams p;
+  p.patch_radius_px = 0;
+  EXPECT_NE(p.validate().find("refinement/patch_radius_px"), std::string::npos);
+  p = RefinementParams();
+  p.max_shift_px = -1;
+  EXPECT_NE(p.validate().find("refinement/max_shift_px"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace msd_vo
+
+// catkin_add_gtest links gtest without gtest_main on Debian.
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

@@ -1,0 +1,310 @@
+// Runs the kitti_odometry program as a user would: arguments, exit codes, messages and the files
+// it writes, on a small sequence written by make_synthetic_sequence into a temporary folder.
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef MSD_VO_KITTI_ODOMETRY
+#error "MSD_VO_KITTI_ODOMETRY must give the path of the kitti_odometry program (see CMakeLists.txt)"
+#endif
+#ifndef MSD_VO_MAKE_SYNTHETIC_SEQUENCE
+#error "MSD_VO_MAKE_SYNTHETIC_SEQUENCE must give the path of make_synthetic_sequence (see CMakeLists.txt)"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace
+{
+
+constexpr int kFrames = 12;
+
+/// What a program run produced.
+struct ProgramRun
+{
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string readText(const std::string& path)
+{
+  std::ifstream file(path, std::ios::binary);
+  std::stringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+std::vector<std::string> lines(const std::string& text)
+{
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    out.push_back(line);
+  return out;
+}
+
+std::string quoted(const std::string& s)
+{
+  std::string out = "'";
+  for (char c : s)
+    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+class KittiOdometryProgram : public ::testing::Test
+{
+protected:
+  // One sequence for all tests: writing it is the slow part.
+  static void SetUpTestSuite()
+  {
+    static std::atomic<int> counter{ 0 };
+    root_ = new std::string((fs::temp_directory_path() / ("msd_vo_kitti_odometry_test_" +
+                                                          std::to_string(::getpid()) + "_" +
+                                                          std::to_string(counter++)))
+                                .string());
+    fs::remove_all(*root_);
+    fs::create_directories(*root_);
+    const std::string command = std::string(MSD_VO_MAKE_SYNTHETIC_SEQUENCE) + " " + quoted(sequence()) +
+                                " --frames " + std::to_string(kFrames) + " --width 480 --height 160 --quiet > " +
+                                quoted(*root_ + "/make.log") + " 2>&1";
+    sequence_status_ = std::system(command.c_str());
+  }
+
+  static void TearDownTestSuite()
+  {
+    std::error_code ignored;
+    fs::remove_all(*root_, ignored);
+    delete root_;
+    root_ = nullptr;
+  }
+
+  void SetUp() override
+  {
+    ASSERT_TRUE(WIFEXITED(sequence_status_) && WEXITSTATUS(sequence_status_) == 0)
+        << "make_synthetic_sequence failed: " << readText(*root_ + "/make.log");
+    work_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    fs::create_directories(work_);
+  }
+
+  static std::string sequence()
+  {
+    return *root_ + "/sequence";
+  }
+
+  /// Runs kitti_odometry with @p arguments (already quoted where needed).
+  ProgramRun run(const std::string& arguments) const
+  {
+    const std::string out = work_ + "/stdout.txt";
+    const std::string err = work_ + "/stderr.txt";
+    const std::string command =
+        std::string(MSD_VO_KITTI_ODOMETRY) + " " + arguments + " > " + quoted(out) + " 2> " + quoted(err);
+    const int status = std::system(command.c_str());
+    ProgramRun result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.out = readText(out);
+    result.err = readText(err);
+    fs::remove(out);
+    fs::remove(err);
+    return result;
+  }
+
+  /// Files in the work folder (the outputs, and nothing half-written next to them).
+  std::vector<std::string> workFiles() const
+  {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(work_))
+      names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  static std::string* root_;
+  static int sequence_status_;
+  std::string work_;
+};
+
+std::string* KittiOdometryProgram::root_ = nullptr;
+int KittiOdometryProgram::sequence_status_ = -1;
+
+TEST_F(KittiOdometryProgram, HelpPrintsUsageAndExitsZero)
+{
+  const ProgramRun r = run("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("Usage: kitti_odometry SEQUENCE_DIR --output POSES"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--set"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "");
+}
+
+TEST_F(KittiOdometryProgram, MissingArgumentsExitTwoWithAMessage)
+{
+  ProgramRun r = run("");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("error: SEQUENCE_DIR is required"), std::string::npos) << r.err;
+
+  r = run(quoted(sequence()));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("error: --output POSES is required"), std::string::npos) << r.err;
+
+  r = run("--output " + quoted(work_ + "/poses.txt"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("SEQUENCE_DIR"), std::string::npos) << r.err;
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(KittiOdometryProgram, BadOptionsExitTwo)
+{
+  const std::string base = quoted(sequence()) + " --output " + quoted(work_ + "/poses.txt");
+  for (const std::string& extra :
+       { std::string("--set matcher/ratio"), std::string("--set matcher/ratio=2"), std::string("--bogus"),
+         std::string("--frames many"), std::string("--config ") + quoted(work_ + "/missing.yaml"),
+         std::string("extra_positional_argument") })
+  {
+    const ProgramRun r = run(base + " " + extra);
+    EXPECT_EQ(r.exit_code, 2) << extra << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << extra << ": " << r.err;
+  }
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(KittiOdometryProgram, UnknownSetParameterIsNamed)
+{
+  const ProgramRun r = run(quoted(sequence()) + " --output " + quoted(work_ + "/poses.txt") + " --set matcher/rato=0.8");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("matcher/rato"), std::string::npos) << r.err;
+}
+
+TEST_F(KittiOdometryProgram, MissingFolderExitsOne)
+{
+  const ProgramRun r = run(quoted(work_ + "/no_such_sequence") + " --output " + quoted(work_ + "/poses.txt"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("no_such_sequence"), std::string::npos) << r.err;
+  EXPECT_TRUE(workFiles().empty());
+}
+
+TEST_F(KittiOdometryProgram, UnwritableOutputExitsOneAndLeavesNothing)
+{
+  const ProgramRun r = run(quoted(sequence()) + " --quiet --output " + quoted(work_ + "/missing_folder/poses.txt") +
+                    " --stats " + quoted(work_ + "/stats.csv"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  // The stats file is committed after the poses only: neither it nor a temporary file remains.
+  EXPECT_EQ(workFiles(), std::vector<std::string>{});
+}
+
+TEST_F(KittiOdometryProgram, GoodRunWritesPosesAndStats)
+{
+  const std::string poses = work_ + "/poses.txt";
+  const std::string stats = work_ + "/stats.csv";
+  const ProgramRun r = run(quoted(sequence()) + " --output " + quoted(poses) + " --stats " + quoted(stats));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(workFiles(), (std::vector<std::string>{ "poses.txt", "stats.csv" }));
+
+  const std::vector<std::string> pose_lines = lines(readText(poses));
+  ASSERT_EQ(pose_lines.size(), static_cast<std::size_t>(kFrames));
+  for (const std::string& line : pose_lines)
+  {
+    std::istringstream in(line);
+    std::vector<double> values;
+    double v;
+    while (in >> v)
+      values.push_back(v);
+    EXPECT_TRUE(in.eof()) << line;
+    ASSERT_EQ(values.size(), 12u) << line;
+  }
+  {
+    // Frame 0 is the world frame: identity.
+    std::istringstream in(pose_lines[0]);
+    const double identity[12] = { 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0 };
+    for (double expected : identity)
+    {
+      double v;
+      in >> v;
+      EXPECT_NEAR(v, expected, 1e-12);
+    }
+  }
+
+  const std::vector<std::string> csv = lines(readText(stats));
+  ASSERT_EQ(csv.size(), static_cast<std::size_t>(kFrames + 1));
+  EXPECT_EQ(csv[0].rfind("frame,stamp,status,", 0), 0u) << csv[0];
+  const auto columns = std::count(csv[0].begin(), csv[0].end(), ',');
+  EXPECT_EQ(csv[1].rfind("0,0,first_frame,", 0), 0u) << csv[1];
+  int ok = 0;
+  for (std::size_t i = 1; i < csv.size(); ++i)
+  {
+    EXPECT_EQ(std::count(csv[i].begin(), csv[i].end(), ','), columns) << csv[i];
+    EXPECT_EQ(csv[i].rfind(std::to_string(i - 1) + ",", 0), 0u) << csv[i];
+    ok += csv[i].find(",ok,") != std::string::npos;
+  }
+  EXPECT_EQ(ok, kFrames - 1) << readText(stats);
+
+  // The summary names the outputs and, with poses.txt in the folder, the accuracy.
+  EXPECT_NE(r.out.find("poses written to " + poses), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frames not tracked: 0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("translational error"), std::string::npos) << r.out;
+}
+
+TEST_F(KittiOdometryProgram, FramesLimitAndOverridesApply)
+{
+  const std::string poses = work_ + "/poses.txt";
+  const ProgramRun r = run(quoted(sequence()) + " --quiet --frames 4 --set matcher/ratio=0.8 --set bucketing/max_per_bucket=3"
+                                         " --output " + quoted(poses));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(lines(readText(poses)).size(), 4u);
+  EXPECT_EQ(r.err, "");  // --quiet
+}
+
+TEST_F(KittiOdometryProgram, PrintConfigShowsTheEffectiveParameters)
+{
+  const std::string config = work_ + "/params.yaml";
+  std::ofstream(config) << "matcher:\n  knn: 5\n";
+  const ProgramRun r = run("--print-config --config " + quoted(config) + " --set matcher/ratio=0.8");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // YAML in the layout of config/msd_vo.yaml: the file value, the override and the defaults.
+  const std::size_t matcher = r.out.find("\nmatcher:\n");
+  ASSERT_NE(matcher, std::string::npos) << r.out;
+  const std::size_t next_section = r.out.find("\n\n", matcher + 1);
+  const std::string section = r.out.substr(matcher, next_section - matcher);
+  EXPECT_NE(section.find("\n  knn: 5\n"), std::string::npos) << section;
+  EXPECT_NE(section.find("\n  ratio: 0.8\n"), std::string::npos) << section;
+  EXPECT_NE(r.out.find("detector:\n"), std::string::npos) << r.out;
+
+  // The printout is a valid --config: read back, it prints the same.
+  const std::string printed = work_ + "/printed.yaml";
+  std::ofstream(printed) << r.out;
+  const ProgramRun again = run("--print-config --config " + quoted(printed));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+}
+
+TEST_F(KittiOdometryProgram, BadConfigFileExitsTwoNamingIt)
+{
+  const std::string config = work_ + "/params.yaml";
+  std::ofstream(config) << "matcher:\n  knn_typo: 5\n";
+  const ProgramRun r = run(quoted(sequence()) + " --output " + quoted(work_ + "/poses.txt") + " --config " + quoted(config));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(config), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("matcher/knn_typo"), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+// catkin_add_gtest links gtest without gtest_main on Debian.
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

@@ -1,0 +1,275 @@
+// kitti_odometry: runs the stereo odometry over a KITTI-layout folder (real or synthetic) and
+// writes the trajectory in KITTI pose format, a per-frame CSV and a timing summary.
+
+#include "msd_vo/core/parameters.h"
+#include "msd_vo/core/stereo_odometry.h"
+#include "msd_vo/dataset/atomic_file.h"
+#include "msd_vo/dataset/kitti_sequence.h"
+#include "msd_vo/dataset/pose_file.h"
+#include "msd_vo/dataset/yaml_config.h"
+#include "msd_vo/eval/kitti_metric.h"
+#include "msd_vo/eval/motion_nees.h"
+#include "msd_vo/eval/trajectory_error.h"
+
+#include <boost/program_options.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <numeric>
+#include <unistd.h>
+
+namespace po = boost::program_options;
+
+namespace
+{
+
+struct StageSeries
+{
+  const char* name;
+  std::vector<double> values;
+};
+
+double median(std::vector<double> values)
+{
+  if (values.empty())
+    return 0.0;
+  const std::size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  return values[mid];
+}
+
+double mean(const std::vector<double>& values)
+{
+  return values.empty() ? 0.0 : std::accumulate(values.begin(), values.end(), 0.0) / values.size();
+}
+
+void writeStatsHeader(std::ostream& csv)
+{
+  csv << "frame,stamp,status,reference_changed,corners_left,corners_right,stereo_matches,temporal_matches,"
+         "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
+         "read_ms\n";
+}
+
+void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResult& r, double read_ms)
+{
+  const msd_vo::StageCounts& c = r.counts;
+  const msd_vo::StageTimes& t = r.times;
+  csv << frame << ',' << std::setprecision(17) << r.stamp << std::setprecision(6) << ',' << toString(r.status) << ','
+      << (r.reference_changed ? 1 : 0) << ',' << c.corners_left << ',' << c.corners_right << ',' << c.stereo_matches
+      << ',' << c.temporal_matches << ',' << c.circular_matches << ',' << c.bucketed_matches << ',' << c.inliers
+      << ',' << std::fixed << std::setprecision(3) << t.detect_ms << ',' << t.describe_ms << ',' << t.match_ms
+      << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << std::defaultfloat << '\n';
+}
+
+/// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
+/// against the ground truth moved to the image times when it was time-quantised, and on the two
+/// halves of the sequence.
+void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vector<Eigen::Isometry3d>& motions,
+                          const std::vector<msd_vo::Covariance6d>& covariances, const std::vector<bool>& tracked)
+{
+  auto line = [](const char* label, const msd_vo::MotionNees& nees) {
+    std::cout << "  " << label << ": NEES mean " << nees.mean << " (median " << nees.median << ", translation "
+              << nees.mean_translation << ", rotation " << nees.mean_rotation << ") over " << nees.frames
+              << " frames; RMS error " << nees.rms_translation_error * 1000.0 << " mm, "
+              << nees.rms_rotation_error * 180.0 / M_PI << " deg\n";
+  };
+  std::cout << std::setprecision(3)
+            << "covariance check (frame-to-frame motion error vs ground truth, NEES with 6 dof, ideal 6):\n";
+  line("against poses.txt", msd_vo::computeMotionNees(sequence.groundTruth(), motions, covariances, tracked));
+  const msd_vo::RetimedGroundTruth retimed =
+      msd_vo::retimeQuantisedGroundTruth(sequence.groundTruth(), sequence.timestamps(), 0.01);
+  if (!retimed.applied)
+    return;
+  std::cout << "  the ground truth is time-quantised (samples of a 100 Hz clock, phase " << retimed.phase * 1000.0
+            << " ms): moved to the image times, its speed is " << retimed.roughness_before / retimed.roughness_after
+            << " times smoother\n";
+  line("against the re-timed ground truth", msd_vo::computeMotionNees(retimed.poses, motions, covariances, tracked));
+  const std::size_t half = tracked.size() / 2;
+  std::vector<bool> first(tracked.size(), false);
+  std::vector<bool> second(tracked.size(), false);
+  for (std::size_t i = 0; i < tracked.size(); ++i)
+    (i < half ? first : second)[i] = tracked[i];
+  line("  first half", msd_vo::computeMotionNees(retimed.poses, motions, covariances, first));
+  line("  second half", msd_vo::computeMotionNees(retimed.poses, motions, covariances, second));
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  std::string sequence_dir;
+  std::string output;
+  std::string config;
+  std::string stats;
+  std::vector<std::string> overrides;
+  std::size_t max_frames = 0;
+  po::options_description options(
+      "Usage: kitti_odometry SEQUENCE_DIR --output POSES [options]\n\n"
+      "Runs msd_vo stereo odometry over a KITTI odometry folder (image_0/, image_1/, calib.txt,\n"
+      "times.txt, optional poses.txt) and writes the left camera poses in KITTI format.\n"
+      "When the folder has poses.txt, prints the KITTI metric of the result.\n\nOptions");
+  options.add_options()("help,h", "print this help and exit")(
+      "output,o", po::value<std::string>(&output), "pose file to write (KITTI format, one 3x4 matrix a line)")(
+      "config,c", po::value<std::string>(&config),
+      "parameter file (YAML, see config/msd_vo.yaml); default: the built-in defaults")(
+      "set,s", po::value<std::vector<std::string>>(&overrides)->composing(),
+      "override one parameter, e.g. --set matcher/ratio=0.8 (repeatable)")(
+      "stats", po::value<std::string>(&stats), "write per-frame counts and stage timings to this CSV file")(
+      "frames", po::value<std::size_t>(&max_frames), "process only the first N frames")(
+      "print-config", "print the effective parameters as YAML (the format of --config) and exit")("quiet,q", "no progress on stderr");
+  po::options_description hidden;
+  hidden.add_options()("sequence", po::value<std::string>(&sequence_dir));
+  po::options_description all;
+  all.add(options).add(hidden);
+  po::positional_options_description positional;
+  positional.add("sequence", 1);
+
+  po::variables_map vm;
+  try
+  {
+    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
+    po::notify(vm);
+  }
+  catch (const po::error& e)
+  {
+    std::cerr << "error: " << e.what() << "\n(see kitti_odometry --help)\n";
+    return 2;
+  }
+  if (vm.count("help"))
+  {
+    std::cout << options << "\nExample:\n  rosrun msd_vo kitti_odometry ~/kitti/00 --output 00.txt --stats 00.csv\n";
+    return 0;
+  }
+
+  msd_vo::StereoOdometryParams params;
+  try
+  {
+    if (!config.empty())
+      msd_vo::loadParametersFromYaml(config, params);
+    msd_vo::applyParameterOverrides(overrides, params);
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+  const std::string bad_params = params.validate();
+  if (!bad_params.empty())
+  {
+    std::cerr << "error: invalid parameters: " << bad_params << "\n";
+    return 2;
+  }
+  if (vm.count("print-config"))
+  {
+    std::cout << msd_vo::formatParameters(params, true);
+    return 0;
+  }
+  if (sequence_dir.empty() || output.empty())
+  {
+    std::cerr << "error: " << (sequence_dir.empty() ? "SEQUENCE_DIR" : "--output POSES")
+              << " is required\n(see kitti_odometry --help)\n";
+    return 2;
+  }
+  const bool progress = !vm.count("quiet");
+  const bool interactive = progress && isatty(STDERR_FILENO);
+
+  try
+  {
+    const msd_vo::KittiSequence sequence(sequence_dir);
+    const std::size_t frames = max_frames > 0 ? std::min(max_frames, sequence.size()) : sequence.size();
+    msd_vo::StereoOdometry odometry(sequence.camera(), params);
+
+    std::unique_ptr<msd_vo::AtomicFile> stats_file;
+    if (!stats.empty())
+    {
+      stats_file = std::make_unique<msd_vo::AtomicFile>(stats);
+      writeStatsHeader(stats_file->stream());
+    }
+
+    std::vector<Eigen::Isometry3d> poses;
+    std::vector<Eigen::Isometry3d> motions;
+    std::vector<msd_vo::Covariance6d> covariances;
+    std::vector<bool> tracked;
+    poses.reserve(frames);
+    StageSeries series[] = { { "detect", {} }, { "describe", {} }, { "match", {} },
+                             { "estimate", {} }, { "total", {} }, { "read PNGs", {} } };
+    std::map<std::string, int> not_ok;
+    cv::Mat left;
+    cv::Mat right;
+    for (std::size_t i = 0; i < frames; ++i)
+    {
+      const auto read_start = std::chrono::steady_clock::now();
+      sequence.readFrame(i, left, right);
+      const double read_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - read_start).count();
+      const msd_vo::FrameResult result = odometry.process(left, right, sequence.timestamp(i));
+      poses.push_back(result.pose);
+      motions.push_back(result.motion);
+      covariances.push_back(result.motion_covariance);
+      tracked.push_back(result.ok());
+      if (stats_file)
+        writeStatsRow(stats_file->stream(), i, result, read_ms);
+      if (result.status != msd_vo::TrackingStatus::Ok && result.status != msd_vo::TrackingStatus::FirstFrame)
+      {
+        ++not_ok[toString(result.status)];
+        if (progress)
+          std::cerr << (interactive ? "\r" : "") << "frame " << i << ": " << toString(result.status) << ": "
+                    << result.reason << "\n";
+      }
+      if (i > 0)  // the first frame has no motion to estimate: its timing is not comparable
+      {
+        const msd_vo::StageTimes& t = result.times;
+        const double values[] = { t.detect_ms, t.describe_ms, t.match_ms, t.estimate_ms, t.total_ms, read_ms };
+        for (int s = 0; s < 6; ++s)
+          series[s].values.push_back(values[s]);
+      }
+      if (progress && (interactive ? true : (i + 1) % 100 == 0 || i + 1 == frames))
+      {
+        std::cerr << (interactive ? "\r" : "") << "frame " << (i + 1) << "/" << frames << "  "
+                  << std::fixed << std::setprecision(1) << result.times.total_ms << " ms" << std::defaultfloat
+                  << (interactive ? "   " : "\n") << std::flush;
+      }
+    }
+    if (interactive)
+      std::cerr << "\n";
+
+    msd_vo::writePoseFile(output, poses);
+    if (stats_file)
+      stats_file->commit();
+
+    std::cout << "sequence " << sequence_dir << ": " << frames << " frames, " << sequence.imageSize().width << "x"
+              << sequence.imageSize().height << " px\n";
+    std::cout << "poses written to " << output << (stats.empty() ? "" : ", per-frame statistics to " + stats) << "\n";
+    int failed = 0;
+    for (const auto& entry : not_ok)
+      failed += entry.second;
+    std::cout << "frames not tracked: " << failed;
+    for (const auto& entry : not_ok)
+      std::cout << (entry.first == not_ok.begin()->first ? " (" : ", ") << entry.first << " " << entry.second;
+    std::cout << (not_ok.empty() ? "" : ")") << "\n";
+    std::cout << "time per frame [ms]     median     mean\n" << std::fixed << std::setprecision(2);
+    for (const StageSeries& s : series)
+      std::cout << "  " << std::left << std::setw(18) << s.name << std::right << std::setw(9) << median(s.values)
+                << std::setw(9) << mean(s.values) << "\n";
+    std::cout << std::defaultfloat;
+    if (sequence.hasGroundTruth() && frames == sequence.size() && frames >= 2)
+    {
+      const msd_vo::KittiMetricResult metric = msd_vo::computeKittiMetric(sequence.groundTruth(), poses);
+      const msd_vo::AteResult ate = msd_vo::computeAte(sequence.groundTruth(), poses);
+      std::cout << std::setprecision(4) << "accuracy vs poses.txt (" << metric.rule_description
+                << "): translational error " << metric.translation_error_percent << " %, rotational error "
+                << metric.rotation_error_deg_per_m << " deg/m, ATE RMSE " << ate.translation.rmse << " m\n";
+      printCovarianceCheck(sequence, motions, covariances, tracked);
+    }
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << (interactive ? "\n" : "") << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

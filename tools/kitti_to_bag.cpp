@@ -1,0 +1,499 @@
+// kitti_to_bag: writes a KITTI odometry folder (real or synthetic) as a ROS bag that the
+// stereo odometry node can play: rectified mono8 images, camera_info, the static camera
+// transform and, when poses.txt exists, the ground truth as a path for rviz.
+
+#include "msd_vo/dataset/kitti_sequence.h"
+
+#include <cv_bridge/cv_bridge.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Path.h>
+#include <ros/message_traits.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/image_encodings.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <boost/make_shared.hpp>
+#include <boost/program_options.hpp>
+
+#include <Eigen/Geometry>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace po = boost::program_options;
+
+namespace
+{
+
+/// What goes into the bag; filled from the command line.
+struct BagOptions
+{
+  std::size_t frames = 0;                           ///< frames to write, 0 = all
+  double start_time = 100.0;                        ///< stamp of frame 0 [s]
+  bool camera_is_base = false;                      ///< no static transform, the image frame is the base frame
+  std::string topic_namespace = "/stereo";          ///< prefix of the image and camera_info topics
+  std::string left_frame = "camera_left_optical";   ///< frame_id of the left image and camera_info
+  std::string right_frame = "camera_right_optical"; ///< frame_id of the right image and camera_info
+  std::string base_frame = "base_link";             ///< parent of the left camera frame in tf_static
+  std::string odom_frame = "odom";                  ///< frame of the ground truth path and pose
+  std::size_t path_every = 10;                      ///< ground truth path written every N frames [frames]
+  std::string compression = "none";                 ///< bag chunk compression: none, lz4, bz2
+  bool quiet = false;                               ///< no progress on stderr
+};
+
+// Set by SIGINT/SIGTERM; the frame loop polls it so that the temporary bag is removed on Ctrl-C.
+volatile std::sig_atomic_t g_interrupted = 0;
+
+void onSignal(int)
+{
+  g_interrupted = 1;
+}
+
+const char* const kUsage =
+    "Usage: kitti_to_bag SEQUENCE_DIR OUTPUT.bag [options]\n"
+    "\n"
+    "Writes a KITTI odometry folder (image_0/, image_1/, calib.txt, times.txt, optional\n"
+    "poses.txt; real KITTI or made by make_synthetic_sequence) as a ROS bag for the\n"
+    "msd_vo stereo odometry node (rosbag play --clock OUTPUT.bag).\n"
+    "\n"
+    "Topics (NS = --namespace, default /stereo), all four with the same stamp per frame,\n"
+    "stamp = --start-time + times.txt; bag time = stamp:\n"
+    "  NS/left/image_rect, NS/right/image_rect      sensor_msgs/Image, mono8, rectified\n"
+    "  NS/left/camera_info, NS/right/camera_info    sensor_msgs/CameraInfo: K, P, R = I,\n"
+    "        D = 0 (plumb_bob); right P[3] = -fx * baseline [px m]\n"
+    "  /tf_static (latched, once)   base_link -> camera_left_optical: the optical rotation\n"
+    "        (camera z forward = base x, camera x right = base -y, camera y down = base -z),\n"
+    "        no translation; camera_left_optical -> camera_right_optical: +baseline along x\n"
+    "  /ground_truth/pose  geometry_msgs/PoseStamped, every frame      (only with poses.txt)\n"
+    "  /ground_truth/path  nav_msgs/Path, every --path-every frames    (only with poses.txt)\n"
+    "        the ground truth of base_link in 'odom' (odom = base_link at frame 0), in\n"
+    "        the same frames as the node's ~odometry and ~path; no tf, so base_link keeps\n"
+    "        one parent (the odometry's odom -> base_link).\n"
+    "With --camera-is-base the images are in frame base_link (the base is the left camera,\n"
+    "optical axes: z forward, y down), no tf_static is written, and the ground truth is\n"
+    "poses.txt itself.\n"
+    "/clock is not stored: rosbag play --clock publishes it from the bag time.\n";
+
+void printUsage(std::ostream& out, const po::options_description& options)
+{
+  out << kUsage << "\n"
+      << options << "\nExamples:\n"
+      << "  rosrun msd_vo make_synthetic_sequence /tmp/synthetic --frames 100\n"
+      << "  rosrun msd_vo kitti_to_bag /tmp/synthetic /tmp/synthetic.bag\n"
+      << "  rosrun msd_vo kitti_to_bag ~/kitti/odometry/00 00.bag --frames 500 --compression lz4\n"
+      << "  roslaunch msd_vo kitti.launch bag:=/tmp/synthetic.bag\n"
+      << "\nExit status: 0 done, 1 error (message on stderr; no bag is left behind), 2 bad arguments.\n";
+}
+
+/// Pose of the left optical camera frame in base_link: REP-103 body axes from optical axes.
+Eigen::Isometry3d baseFromOpticalCamera()
+{
+  Eigen::Matrix3d rotation;
+  // Columns: the camera's x (right), y (down) and z (forward) axes expressed in base_link.
+  // clang-format off
+  rotation <<  0.0,  0.0, 1.0,
+              -1.0,  0.0, 0.0,
+               0.0, -1.0, 0.0;
+  // clang-format on
+  Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
+  transform.linear() = rotation;
+  return transform;
+}
+
+sensor_msgs::CameraInfo makeCameraInfo(const msd_vo::StereoCamera& camera, const cv::Size& size, bool right)
+{
+  sensor_msgs::CameraInfo info;
+  info.width = static_cast<std::uint32_t>(size.width);
+  info.height = static_cast<std::uint32_t>(size.height);
+  info.distortion_model = "plumb_bob";
+  info.D.assign(5, 0.0);
+  info.K = { camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0 };
+  info.R = { 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };
+  // The right camera's P holds Tx = -fx * baseline [px m]: how stereo_image_proc and image_geometry read the baseline.
+  const double tx = right ? -camera.fx * camera.baseline : 0.0;
+  info.P = { camera.fx, 0.0, camera.cx, tx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
+  return info;
+}
+
+geometry_msgs::TransformStamped makeTransform(const Eigen::Isometry3d& parent_from_child, const ros::Time& stamp,
+                                              const std::string& parent, const std::string& child)
+{
+  geometry_msgs::TransformStamped transform = tf2::eigenToTransform(parent_from_child);
+  // q and -q are the same rotation; w >= 0 is what people expect to read in rosbag echo / tf_echo.
+  geometry_msgs::Quaternion& q = transform.transform.rotation;
+  if (q.w < 0.0)
+  {
+    q.x = -q.x;
+    q.y = -q.y;
+    q.z = -q.z;
+    q.w = -q.w;
+  }
+  transform.header.stamp = stamp;
+  transform.header.frame_id = parent;
+  transform.child_frame_id = child;
+  return transform;
+}
+
+// rosbag play re-publishes a topic latched only when its connection header says so, and a
+// given header replaces the one rosbag would make, so it must carry the type fields too.
+template <class Message>
+boost::shared_ptr<ros::M_string> latchedConnectionHeader(const std::string& topic)
+{
+  auto header = boost::make_shared<ros::M_string>();
+  (*header)["topic"] = topic;
+  (*header)["type"] = ros::message_traits::datatype<Message>();
+  (*header)["md5sum"] = ros::message_traits::md5sum<Message>();
+  (*header)["message_definition"] = ros::message_traits::definition<Message>();
+  (*header)["callerid"] = "/kitti_to_bag";
+  (*header)["latching"] = "1";
+  return header;
+}
+
+std::string joinTopic(const std::string& topic_namespace, const std::string& name)
+{
+  std::string prefix = topic_namespace;
+  while (!prefix.empty() && prefix.back() == '/')
+  {
+    prefix.pop_back();
+  }
+  return prefix + "/" + name;
+}
+
+/// A temporary file next to the bag that is removed unless it was renamed to the bag.
+class TemporaryBagFile
+{
+public:
+  explicit TemporaryBagFile(const std::string& final_path) : final_path_(final_path)
+  {
+    const std::size_t slash = final_path.find_last_of('/');
+    const std::string folder = slash == std::string::npos ? "." : final_path.substr(0, slash);
+    const std::string name = slash == std::string::npos ? final_path : final_path.substr(slash + 1);
+    struct stat status;
+    if (name.empty() || (::stat(final_path.c_str(), &status) == 0 && S_ISDIR(status.st_mode)))
+    {
+      throw std::runtime_error("output '" + final_path + "' is a folder, not a bag file name");
+    }
+    std::string pattern = folder + "/." + name + ".tmp.XXXXXX";
+    std::vector<char> buffer(pattern.begin(), pattern.end());
+    buffer.push_back('\0');
+    const int fd = ::mkstemp(buffer.data());
+    if (fd < 0)
+    {
+      throw std::runtime_error("cannot write the bag " + final_path + ": cannot create a file in folder '" + folder +
+                               "': " + std::strerror(errno));
+    }
+    // mkstemp creates the file for the owner only; give the bag the permissions a plain create would.
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    ::fchmod(fd, 0666 & ~mask);
+    ::close(fd);
+    path_ = buffer.data();
+  }
+
+  ~TemporaryBagFile()
+  {
+    if (!committed_)
+    {
+      std::remove(path_.c_str());
+    }
+  }
+
+  TemporaryBagFile(const TemporaryBagFile&) = delete;
+  TemporaryBagFile& operator=(const TemporaryBagFile&) = delete;
+
+  const std::string& path() const
+  {
+    return path_;
+  }
+
+  void commit()
+  {
+    if (std::rename(path_.c_str(), final_path_.c_str()) != 0)
+    {
+      throw std::runtime_error("cannot rename " + path_ + " to " + final_path_ + ": " + std::strerror(errno));
+    }
+    committed_ = true;
+  }
+
+private:
+  std::string final_path_;
+  std::string path_;
+  bool committed_ = false;
+};
+
+rosbag::compression::CompressionType parseCompression(const std::string& name)
+{
+  if (name == "none")
+    return rosbag::compression::Uncompressed;
+  if (name == "lz4")
+    return rosbag::compression::LZ4;
+  if (name == "bz2")
+    return rosbag::compression::BZ2;
+  throw po::error("--compression must be none, lz4 or bz2, got '" + name + "'");
+}
+
+struct BagSummary
+{
+  std::size_t frames = 0;
+  bool ground_truth = false;
+  std::size_t paths = 0;
+  double duration = 0.0;  ///< stamp of the last frame minus that of the first [s]
+};
+
+BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& output, const BagOptions& options)
+{
+  const std::size_t frames = options.frames == 0 ? sequence.size() : std::min(options.frames, sequence.size());
+  const msd_vo::StereoCamera& camera = sequence.camera();
+  const std::string left_frame = options.camera_is_base ? options.base_frame : options.left_frame;
+  const Eigen::Isometry3d base_from_camera =
+      options.camera_is_base ? Eigen::Isometry3d::Identity() : baseFromOpticalCamera();
+  const ros::Time start(options.start_time);
+
+  const std::string left_image_topic = joinTopic(options.topic_namespace, "left/image_rect");
+  const std::string right_image_topic = joinTopic(options.topic_namespace, "right/image_rect");
+  const std::string left_info_topic = joinTopic(options.topic_namespace, "left/camera_info");
+  const std::string right_info_topic = joinTopic(options.topic_namespace, "right/camera_info");
+
+  sensor_msgs::CameraInfo left_info = makeCameraInfo(camera, sequence.imageSize(), false);
+  sensor_msgs::CameraInfo right_info = makeCameraInfo(camera, sequence.imageSize(), true);
+  left_info.header.frame_id = left_frame;
+  right_info.header.frame_id = options.right_frame;
+
+  TemporaryBagFile file(output);
+  rosbag::Bag bag;
+  bag.open(file.path(), rosbag::bagmode::Write);
+  bag.setCompression(parseCompression(options.compression));
+
+  if (!options.camera_is_base)
+  {
+    tf2_msgs::TFMessage tf_static;
+    tf_static.transforms.push_back(makeTransform(base_from_camera, start, options.base_frame, options.left_frame));
+    Eigen::Isometry3d left_from_right = Eigen::Isometry3d::Identity();
+    left_from_right.translation().x() = camera.baseline;
+    tf_static.transforms.push_back(makeTransform(left_from_right, start, options.left_frame, options.right_frame));
+    bag.write("/tf_static", start, tf_static, latchedConnectionHeader<tf2_msgs::TFMessage>("/tf_static"));
+  }
+
+  // Ground truth of base_link in odom: odom is base_link at frame 0, as in the odometry node.
+  const std::vector<Eigen::Isometry3d>& ground_truth = sequence.groundTruth();
+  const bool has_ground_truth = sequence.hasGroundTruth();
+  const Eigen::Isometry3d first_inverse = has_ground_truth ? ground_truth.front().inverse() : Eigen::Isometry3d();
+  nav_msgs::Path path;
+  path.header.frame_id = options.odom_frame;
+
+  BagSummary summary;
+  summary.ground_truth = has_ground_truth;
+  const bool terminal = ::isatty(STDERR_FILENO) != 0;
+  std::size_t last_tenth = 0;
+  cv::Mat left;
+  cv::Mat right;
+  for (std::size_t i = 0; i < frames; ++i)
+  {
+    if (g_interrupted)
+    {
+      throw std::runtime_error("interrupted at frame " + std::to_string(i) + ": " + output + " not written");
+    }
+    sequence.readFrame(i, left, right);
+    // Start + duration keeps the stamps exact to the nanosecond (one rounding, not two).
+    const ros::Time stamp = start + ros::Duration(sequence.timestamp(i));
+
+    std_msgs::Header left_header;
+    left_header.seq = static_cast<std::uint32_t>(i);
+    left_header.stamp = stamp;
+    left_header.frame_id = left_frame;
+    std_msgs::Header right_header = left_header;
+    right_header.frame_id = options.right_frame;
+    left_info.header = left_header;
+    right_info.header = right_header;
+
+    bag.write(left_image_topic, stamp, *cv_bridge::CvImage(left_header, sensor_msgs::image_encodings::MONO8, left)
+                                            .toImageMsg());
+    bag.write(right_image_topic, stamp, *cv_bridge::CvImage(right_header, sensor_msgs::image_encodings::MONO8, right)
+                                             .toImageMsg());
+    bag.write(left_info_topic, stamp, left_info);
+    bag.write(right_info_topic, stamp, right_info);
+
+    if (has_ground_truth)
+    {
+      const Eigen::Isometry3d odom_from_base =
+          base_from_camera * (first_inverse * ground_truth[i]) * base_from_camera.inverse();
+      geometry_msgs::PoseStamped pose;
+      pose.header.seq = static_cast<std::uint32_t>(i);
+      pose.header.stamp = stamp;
+      pose.header.frame_id = options.odom_frame;
+      pose.pose = tf2::toMsg(odom_from_base);
+      bag.write("/ground_truth/pose", stamp, pose);
+      path.poses.push_back(pose);
+      if ((i + 1) % options.path_every == 0 || i + 1 == frames)
+      {
+        path.header.stamp = stamp;
+        bag.write("/ground_truth/path", stamp, path);
+        ++summary.paths;
+      }
+    }
+    summary.frames = i + 1;
+    summary.duration = sequence.timestamp(i) - sequence.timestamp(0);
+
+    if (!options.quiet)
+    {
+      if (terminal)
+      {
+        std::fprintf(stderr, "\rwriting frame %zu/%zu", i + 1, frames);
+        if (i + 1 == frames)
+        {
+          std::fputc('\n', stderr);
+        }
+      }
+      else if ((i + 1) * 10 / frames > last_tenth || i + 1 == frames)
+      {
+        last_tenth = (i + 1) * 10 / frames;
+        std::fprintf(stderr, "wrote %zu/%zu frames\n", i + 1, frames);
+      }
+      std::fflush(stderr);
+    }
+  }
+  bag.close();
+  file.commit();
+  return summary;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  BagOptions options;
+  std::string sequence_dir;
+  std::string output;
+  po::options_description visible("Options");
+  // clang-format off
+  visible.add_options()
+    ("help,h", "print this help and exit")
+    ("frames,n", po::value<std::size_t>(&options.frames)->default_value(0)->value_name("N"),
+     "write only the first N frames (0: all)")
+    ("start-time", po::value<double>(&options.start_time)->default_value(options.start_time)->value_name("S"),
+     "stamp of frame 0 [s since the epoch]; > 0: a zero stamp means 'latest' to tf and is no valid bag "
+     "time; the default keeps stamps small so that stamp.toSec() is exact to the nanosecond")
+    ("camera-is-base", po::bool_switch(&options.camera_is_base),
+     "stamp the left images in the base frame and write no tf_static (base_link = left camera, optical axes)")
+    ("namespace", po::value<std::string>(&options.topic_namespace)->default_value(options.topic_namespace)
+       ->value_name("NS"), "namespace of the image and camera_info topics")
+    ("left-frame", po::value<std::string>(&options.left_frame)->default_value(options.left_frame),
+     "frame_id of the left camera")
+    ("right-frame", po::value<std::string>(&options.right_frame)->default_value(options.right_frame),
+     "frame_id of the right camera")
+    ("base-frame", po::value<std::string>(&options.base_frame)->default_value(options.base_frame),
+     "parent of the left camera frame (the odometry node's base_frame_id)")
+    ("odom-frame", po::value<std::string>(&options.odom_frame)->default_value(options.odom_frame),
+     "frame of the ground truth (the odometry node's odom_frame_id)")
+    ("path-every", po::value<std::size_t>(&options.path_every)->default_value(options.path_every)->value_name("N"),
+     "write the growing ground truth path every N frames and at the last frame (the path of frame i holds "
+     "i+1 poses: N = 1 makes the bag grow with the square of the frame count)")
+    ("compression", po::value<std::string>(&options.compression)->default_value(options.compression),
+     "bag compression: none, lz4 or bz2")
+    ("quiet,q", po::bool_switch(&options.quiet), "print neither progress nor the summary");
+  // clang-format on
+  po::options_description hidden;
+  hidden.add_options()("sequence", po::value<std::string>(&sequence_dir))("output", po::value<std::string>(&output));
+  po::options_description all;
+  all.add(visible).add(hidden);
+  po::positional_options_description positional;
+  positional.add("sequence", 1).add("output", 1);
+
+  try
+  {
+    po::variables_map vm;
+    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
+    if (vm.count("help"))
+    {
+      printUsage(std::cout, visible);
+      return 0;
+    }
+    po::notify(vm);
+    if (sequence_dir.empty() || output.empty())
+    {
+      throw po::error("SEQUENCE_DIR and OUTPUT.bag are both required");
+    }
+    if (!(options.start_time > 0.0) || options.start_time > 4.0e9)
+    {
+      throw po::error("--start-time must be in (0, 4e9] s (ROS time is unsigned 32-bit seconds)");
+    }
+    if (options.path_every == 0)
+    {
+      throw po::error("--path-every must be at least 1");
+    }
+    if (options.left_frame.empty() || options.right_frame.empty() || options.base_frame.empty() ||
+        options.odom_frame.empty())
+    {
+      throw po::error("frame ids must not be empty");
+    }
+    if (!options.camera_is_base && options.left_frame == options.base_frame)
+    {
+      throw po::error("--left-frame equals --base-frame: use --camera-is-base instead");
+    }
+    parseCompression(options.compression);
+  }
+  catch (const po::error& e)
+  {
+    std::cerr << "error: " << e.what() << "\n(see kitti_to_bag --help)\n";
+    return 2;
+  }
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  try
+  {
+    const msd_vo::KittiSequence sequence(sequence_dir);
+    const BagSummary summary = writeBag(sequence, output, options);
+    if (!options.quiet)
+    {
+      const msd_vo::StereoCamera& c = sequence.camera();
+      const std::string left_frame = options.camera_is_base ? options.base_frame : options.left_frame;
+      std::printf("wrote %zu stereo frames (%.1f s) to %s\n", summary.frames, summary.duration, output.c_str());
+      std::printf("  images       %s  mono8 %d x %d px, frame_id %s / %s\n",
+                  joinTopic(options.topic_namespace, "{left,right}/image_rect").c_str(), sequence.imageSize().width,
+                  sequence.imageSize().height, left_frame.c_str(), options.right_frame.c_str());
+      std::printf("  camera_info  fx %.3f  fy %.3f  cx %.3f  cy %.3f px, baseline %.4f m\n", c.fx, c.fy, c.cx, c.cy,
+                  c.baseline);
+      std::printf("  stamps       %.9f s + times.txt\n", options.start_time);
+      if (options.camera_is_base)
+      {
+        std::printf("  tf_static    none (--camera-is-base)\n");
+      }
+      else
+      {
+        std::printf("  tf_static    %s -> %s (optical rotation), %s -> %s\n", options.base_frame.c_str(),
+                    options.left_frame.c_str(), options.left_frame.c_str(), options.right_frame.c_str());
+      }
+      if (summary.ground_truth)
+      {
+        std::printf("  ground truth /ground_truth/pose (%zu), /ground_truth/path (%zu) in frame %s\n", summary.frames,
+                    summary.paths, options.odom_frame.c_str());
+      }
+      else
+      {
+        std::printf("  ground truth none (no poses.txt)\n");
+      }
+    }
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

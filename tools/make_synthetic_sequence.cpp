@@ -1,0 +1,186 @@
+// make_synthetic_sequence: renders a synthetic rectified stereo sequence with
+// exact ground truth in the KITTI odometry layout.
+
+#include "msd_vo/dataset/synthetic_sequence.h"
+
+#include <boost/program_options.hpp>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+
+namespace po = boost::program_options;
+
+namespace
+{
+
+constexpr int kDefaultWidth = 1241;
+constexpr int kDefaultHeight = 376;
+
+/// %g text of a default value for --help (Boost prints 17 digits).
+std::string shortText(double value)
+{
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", value);
+  return text;
+}
+
+void printUsage(std::ostream& out, const po::options_description& options)
+{
+  out << "Usage: make_synthetic_sequence OUTPUT_DIR [options]\n\n"
+         "Renders a synthetic street drive as a rectified stereo sequence in the KITTI\n"
+         "odometry layout: OUTPUT_DIR/image_0/NNNNNN.png (left), image_1/ (right),\n"
+         "calib.txt (P0, P1), times.txt and poses.txt (exact ground truth: left camera\n"
+         "of frame i in the frame of camera 0). Same options, same files, byte for byte.\n"
+         "A smaller or larger image is a centred crop of the default camera unless\n"
+         "--cx/--cy are given.\n\n"
+      << options << "\nExit status: 0 done, 1 error (message on stderr), 2 bad arguments.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  msd_vo::SyntheticSequenceOptions options;
+  std::string output;
+  double noise = options.photometric.noise_sigma;
+  double blur = options.photometric.blur_sigma;
+  double gain = options.photometric.gain_variation;
+  po::options_description visible("Options");
+  // clang-format off
+  visible.add_options()
+    ("help,h", "print this help and exit")
+    ("frames,n", po::value<int>(&options.frames)->default_value(options.frames), "number of stereo frames")
+    ("width", po::value<int>(&options.width)->default_value(options.width), "image width [px]")
+    ("height", po::value<int>(&options.height)->default_value(options.height), "image height [px]")
+    ("seed", po::value<std::uint32_t>(&options.seed)->default_value(options.seed),
+     "seed of the town, the drive and the photometric effects")
+    ("rate", po::value<double>(&options.rate)->default_value(options.rate, shortText(options.rate)), "frame rate [Hz]")
+    ("fx", po::value<double>(&options.camera.fx)->default_value(options.camera.fx, shortText(options.camera.fx)),
+     "focal length x [px]")
+    ("fy", po::value<double>(&options.camera.fy)->default_value(options.camera.fy, shortText(options.camera.fy)),
+     "focal length y [px]")
+    ("cx", po::value<double>(), "principal point x [px] (default 607.1928 at the default width)")
+    ("cy", po::value<double>(), "principal point y [px] (default 185.2157 at the default height)")
+    ("baseline",
+     po::value<double>(&options.camera.baseline)
+         ->default_value(options.camera.baseline, shortText(options.camera.baseline)),
+     "stereo baseline [m]")
+    ("noise", po::value<double>(&noise)->default_value(noise, shortText(noise)),
+     "Gaussian sensor noise sigma [grey levels]")
+    ("blur", po::value<double>(&blur)->default_value(blur, shortText(blur)), "Gaussian blur sigma [px]")
+    ("gain", po::value<double>(&gain)->default_value(gain, shortText(gain)),
+     "per-image gain variation, uniform in [1-g, 1+g], left and right independent")
+    ("no-photometric", "ideal images: no noise, blur or gain changes")
+    ("threads", po::value<int>(&options.render.threads)->default_value(options.render.threads),
+     "render threads, 0: one per core (the images do not depend on it)")
+    ("force", "overwrite OUTPUT_DIR when it is not empty")
+    ("quiet,q", "print neither progress nor the summary");
+  // clang-format on
+  po::options_description hidden;
+  hidden.add_options()("output", po::value<std::string>(&output));
+  po::options_description all;
+  all.add(visible).add(hidden);
+  po::positional_options_description positional;
+  positional.add("output", 1);
+
+  po::variables_map vm;
+  try
+  {
+    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
+    if (vm.count("help"))
+    {
+      printUsage(std::cout, visible);
+      return 0;
+    }
+    po::notify(vm);
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "error: " << e.what() << "\n(see make_synthetic_sequence --help)\n";
+    return 2;
+  }
+  if (output.empty())
+  {
+    std::cerr << "error: OUTPUT_DIR is missing\n(see make_synthetic_sequence --help)\n";
+    return 2;
+  }
+  const msd_vo::StereoCamera kitti = msd_vo::SyntheticSequenceOptions::kittiCamera();
+  options.camera.cx = vm.count("cx") ? vm["cx"].as<double>() : kitti.cx + 0.5 * (options.width - kDefaultWidth);
+  options.camera.cy = vm.count("cy") ? vm["cy"].as<double>() : kitti.cy + 0.5 * (options.height - kDefaultHeight);
+  options.photometric.enabled = vm.count("no-photometric") == 0;
+  options.photometric.noise_sigma = noise;
+  options.photometric.blur_sigma = blur;
+  options.photometric.gain_variation = gain;
+  const std::string why = options.validate();
+  if (!why.empty())
+  {
+    std::cerr << "error: " << why << "\n(see make_synthetic_sequence --help)\n";
+    return 2;
+  }
+  const bool quiet = vm.count("quiet") > 0;
+  const bool terminal = ::isatty(STDERR_FILENO) != 0;
+
+  try
+  {
+    std::size_t last_tenth = 0;
+    const auto progress = [&](std::size_t done, std::size_t total) {
+      if (quiet)
+      {
+        return;
+      }
+      if (terminal)
+      {
+        std::fprintf(stderr, "\rrendering frame %zu/%zu", done, total);
+        if (done == total)
+        {
+          std::fputc('\n', stderr);
+        }
+      }
+      else if (done * 10 / total > last_tenth || done == total)
+      {
+        last_tenth = done * 10 / total;
+        std::fprintf(stderr, "rendered %zu/%zu frames\n", done, total);
+      }
+      std::fflush(stderr);
+    };
+    const msd_vo::SyntheticSequenceSummary summary =
+        msd_vo::writeSyntheticSequence(output, options, vm.count("force") > 0, progress);
+    if (!quiet)
+    {
+      const msd_vo::StereoCamera& c = options.camera;
+      std::printf("wrote %zu stereo frames to %s\n", summary.frames, output.c_str());
+      std::printf("  images       %d x %d px, 8-bit grey PNG (image_0 left, image_1 right)\n", options.width,
+                  options.height);
+      std::printf("  camera       fx %.3f  fy %.3f  cx %.4f  cy %.4f px, baseline %.3f m\n", c.fx, c.fy, c.cx, c.cy,
+                  c.baseline);
+      std::printf("  trajectory   %.1f m in %.1f s at %.4g Hz (mean %.1f m/s), %zu stationary frames\n",
+                  summary.path_length, summary.duration, options.rate,
+                  summary.duration > 0.0 ? summary.path_length / summary.duration : 0.0, summary.stationary_frames);
+      std::printf("  scene        %zu boxes and cylinders, seed %u\n", summary.primitives, options.seed);
+      if (options.photometric.enabled)
+      {
+        std::printf("  photometric  noise %.2f grey levels, blur %.2f px, gain +-%.1f %%\n", noise, blur, 100.0 * gain);
+      }
+      else
+      {
+        std::printf("  photometric  off (ideal images)\n");
+      }
+      std::printf("  time         %.1f s (%.0f ms per stereo frame)\n", summary.seconds,
+                  summary.frames > 0 ? 1000.0 * summary.seconds / summary.frames : 0.0);
+    }
+  }
+  catch (const std::exception& e)
+  {
+    if (terminal && !quiet)
+    {
+      std::fputc('\n', stderr);
+    }
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
