@@ -185,7 +185,7 @@ void BM_Match(benchmark::State& state)
       descriptor.describe(features[frame][camera].keypoints, features[frame][camera].descriptors);
     }
   }
-  msd_vo::CircleMatcher matcher(params().matcher);
+  msd_vo::CircleMatcher matcher(params().matcher, static_cast<int>(params().descriptor.patch_sizes.size()));
   std::vector<msd_vo::StereoPair> stereo_ref;
   std::vector<msd_vo::StereoPair> stereo_cur;
   matcher.indexCurrentLeft(features[0][0]);

@@ -14,9 +14,9 @@ detector:
   # grid cell edge [px]
   cell_size_px: 40
   # strongest corners kept per cell
-  max_corners_per_cell: 10
+  max_corners_per_cell: 7
   # cells with fewer corners are searched again with fast_threshold_low
-  min_corners_per_cell: 3
+  min_corners_per_cell: 0
   # FAST non-maximum suppression
   nonmax_suppression: true
 
@@ -30,9 +30,11 @@ matcher:
   # randomised kd-trees in the FLANN index
   kdtree_trees: 1
   # kd-tree leaves visited per query
-  kdtree_checks: 32
+  kdtree_checks: 12
   # neighbours fetched per query before the geometric constraints
   knn: 8
+  # weight of the image row in the kd-tree key [1/px]
+  row_weight: 0.02
   # ratio test: best < ratio * second best distance (1 = off)
   ratio: 0.9
   # one-to-one matches only
@@ -88,7 +90,7 @@ estimator:
   # Huber kernel width [px]
   huber_threshold_px: 1.0
   # factor applied to the motion covariance
-  covariance_scale: 1.0
+  covariance_scale: 20.0
   # lower bound of the residual standard deviation in the covariance [px]
   residual_std_floor_px: 0.05
   # reference-frame pixel noise relative to current-frame noise, propagated through triangulation (0 = off)

@@ -101,7 +101,10 @@ def max_difference(a, b):
 def write_atomically(path, lines):
     """Writes the lines to a temporary file next to path, then renames it: never half-written."""
     folder = os.path.dirname(os.path.abspath(path))
-    handle, temporary = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    try:
+        handle, temporary = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise RuntimeError("cannot write %s: %s" % (path, e.strerror))
     try:
         with os.fdopen(handle, "w") as f:
             for line in lines:

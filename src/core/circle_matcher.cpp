@@ -15,10 +15,18 @@ namespace msd_vo
 // building (kdtree_index.h), so two runs over the same frames would build different trees,
 // find different approximate neighbours and produce different trajectories. OpenCV's copy
 // draws from cv::theRNG(), which we seed before every build: same frames, same matches.
+//
+// The tree indexes a key per corner rather than the raw 108 floats: the MSD summed over its
+// scales (36 floats: per sub-region and gradient component) and the image row times row_weight.
+// A best-bin-first search with a few dozen checks finds the neighbours of a 37-D key far more
+// reliably than of a 108-D vector, building the tree costs a third, and the row makes the
+// search look at candidates that can pass the stereo row constraint or the temporal window
+// first. The candidates are then ranked by the full descriptor distance (plus the same row
+// term), so the ratio test and the match choice see the whole descriptor.
 struct CircleMatcher::Index
 {
-  Index(const cv::Mat& descriptors, int trees, int checks)
-    : data(reinterpret_cast<float*>(descriptors.data), descriptors.rows, descriptors.cols)
+  Index(const cv::Mat& keys, int trees, int checks)
+    : data(reinterpret_cast<float*>(keys.data), keys.rows, keys.cols)
     , tree(data, cvflann::KDTreeIndexParams(trees))
     , search(checks)
   {
@@ -44,16 +52,33 @@ std::string MatcherParams::validate() const
     why << "matcher/max_row_difference_px must be >= 0 (got " << max_row_difference_px << ")";
   else if (!(max_disparity_px > 0.0))
     why << "matcher/max_disparity_px must be > 0 (got " << max_disparity_px << ")";
+  else if (!(row_weight >= 0.0) || !std::isfinite(row_weight))
+    why << "matcher/row_weight must be finite and >= 0 (got " << row_weight << ")";
   else if (!(temporal_window_px > 0.0) || !(initial_window_px >= temporal_window_px))
     why << "matcher/temporal_window_px must be > 0 and matcher/initial_window_px >= it (got " << temporal_window_px
         << " and " << initial_window_px << ")";
   return why.str();
 }
 
-CircleMatcher::CircleMatcher(const MatcherParams& params) : params_(params)
+CircleMatcher::CircleMatcher(const MatcherParams& params, int descriptor_scales)
+  : params_(params), scales_(std::max(1, descriptor_scales))
 {
   knn_indices_.resize(params_.knn);
   knn_distances_.resize(params_.knn);
+  ranked_.resize(params_.knn);
+}
+
+void CircleMatcher::makeKey(const float* descriptor, float row, float* key) const
+{
+  const int block = key_dims_ - 1;
+  for (int j = 0; j < block; ++j)
+  {
+    float sum = 0.0f;
+    for (int s = 0; s < scales_; ++s)
+      sum += descriptor[s * block + j];
+    key[j] = sum;
+  }
+  key[block] = static_cast<float>(params_.row_weight) * row;
 }
 
 CircleMatcher::~CircleMatcher() = default;
@@ -66,25 +91,47 @@ void CircleMatcher::indexCurrentLeft(const ImageFeatures& left)
   {
     return;
   }
-  CV_Assert(left.descriptors.type() == CV_32F && left.descriptors.isContinuous());
+  CV_Assert(left.descriptors.type() == CV_32F && left.descriptors.isContinuous() &&
+            left.descriptors.cols % scales_ == 0);
+  key_dims_ = left.descriptors.cols / scales_ + 1;
+  keys_.create(left.descriptors.rows, key_dims_, CV_32F);
+  for (int i = 0; i < left.descriptors.rows; ++i)
+    makeKey(left.descriptors.ptr<float>(i), left.keypoints[i].pt.y, keys_.ptr<float>(i));
+  query_key_.resize(key_dims_);
   const cv::RNG saved = cv::theRNG();
   cv::theRNG() = cv::RNG(params_.seed);
-  index_ = std::make_unique<Index>(left.descriptors, params_.kdtree_trees, params_.kdtree_checks);
+  index_ = std::make_unique<Index>(keys_, params_.kdtree_trees, params_.kdtree_checks);
   index_->tree.buildIndex();
   cv::theRNG() = saved;
 }
 
 template <typename Admissible>
-bool CircleMatcher::bestMatch(const float* query, Admissible admissible, Candidate& best)
+bool CircleMatcher::bestMatch(const float* query, float row, Admissible admissible, Candidate& best)
 {
   const int k = std::min<int>(params_.knn, static_cast<int>(left_cur_->size()));
   if (!index_ || k < 1)
   {
     return false;
   }
+  makeKey(query, row, query_key_.data());
   cvflann::KNNResultSet<float> result(k);
   result.init(knn_indices_.data(), knn_distances_.data());
-  index_->tree.findNeighbors(result, query, index_->search);
+  index_->tree.findNeighbors(result, query_key_.data(), index_->search);
+  // Rank the key's neighbours by the full descriptor distance (and the same row term).
+  const int dims = left_cur_->descriptors.cols;
+  const float weight = static_cast<float>(params_.row_weight);
+  for (int i = 0; i < k; ++i)
+  {
+    const int train = knn_indices_[i];
+    const float dy = weight * (left_cur_->keypoints[train].pt.y - row);
+    ranked_[i] = { cv::normL2Sqr(query, left_cur_->descriptors.ptr<float>(train), dims) + dy * dy, train };
+  }
+  std::sort(ranked_.begin(), ranked_.begin() + k);
+  for (int i = 0; i < k; ++i)
+  {
+    knn_distances_[i] = ranked_[i].first;
+    knn_indices_[i] = ranked_[i].second;
+  }
 
   // Neighbours come sorted by distance. The ratio test compares the best admissible candidate
   // with the second admissible one; when only one is in the list, the farthest neighbour
@@ -213,7 +260,7 @@ void CircleMatcher::matchStereo(const ImageFeatures& right, std::vector<StereoPa
              disparity <= params_.max_disparity_px;
     };
     Candidate best;
-    if (!bestMatch(right.descriptors.ptr<float>(r), on_row, best))
+    if (!bestMatch(right.descriptors.ptr<float>(r), pr.y, on_row, best))
       continue;
     if (!params_.mutual_check)
     {
@@ -275,7 +322,7 @@ int CircleMatcher::matchCircle(const ImageFeatures& left_ref, const ImageFeature
       return d.x * d.x + d.y * d.y <= window_sq;
     };
     Candidate best;
-    if (!bestMatch(left_ref.descriptors.ptr<float>(stereo_ref[i].left), in_window, best))
+    if (!bestMatch(left_ref.descriptors.ptr<float>(stereo_ref[i].left), expected.y, in_window, best))
       continue;
     temporal[i] = best.train;
     temporal_distance[i] = best.squared_distance;

@@ -25,6 +25,7 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   v.visit("matcher/kdtree_trees", k.kdtree_trees, "randomised kd-trees in the FLANN index");
   v.visit("matcher/kdtree_checks", k.kdtree_checks, "kd-tree leaves visited per query");
   v.visit("matcher/knn", k.knn, "neighbours fetched per query before the geometric constraints");
+  v.visit("matcher/row_weight", k.row_weight, "weight of the image row in the kd-tree key [1/px]");
   v.visit("matcher/ratio", k.ratio, "ratio test: best < ratio * second best distance (1 = off)");
   v.visit("matcher/mutual_check", k.mutual_check, "one-to-one matches only");
   v.visit("matcher/max_row_difference_px", k.max_row_difference_px, "stereo row tolerance [px]");

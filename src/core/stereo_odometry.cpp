@@ -205,7 +205,7 @@ void StereoOdometry::setParams(const StereoOdometryParams& params)
   params_ = params;
   for (auto& worker : workers_)
     worker = std::make_unique<ImageWorker>(params_.detector, params_.descriptor);
-  matcher_ = std::make_unique<CircleMatcher>(params_.matcher);
+  matcher_ = std::make_unique<CircleMatcher>(params_.matcher, static_cast<int>(params_.descriptor.patch_sizes.size()));
   estimator_ = std::make_unique<StereoMotionEstimator>(params_.estimator);
   disparity_offset_ = params_.odometry.disparity_offset_px;
   disparity_offset_information_ = 1.0 / (params_.odometry.disparity_offset_std_px * params_.odometry.disparity_offset_std_px);
@@ -488,6 +488,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
   const auto& left_cur = current_->features[0].keypoints;
   const auto& right_cur = current_->features[1].keypoints;
   const cv::Mat& anchor_image = current_->image[0];
+  SubpixelRefiner refiner(params_.refinement);
   for (const QuadMatch& quad : quads)
   {
     // Every position is refined against the patch of the current left corner, so the four
@@ -496,11 +497,11 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
     cv::Point2f pl_ref = left_ref[quad.left_ref].pt;
     cv::Point2f pr_ref = right_ref[quad.right_ref].pt;
     cv::Point2f pr_cur = right_cur[quad.right_cur].pt;
-    if (params_.refinement.enabled)
+    if (params_.refinement.enabled && refiner.setAnchor(anchor_image, anchor))
     {
-      refineMatch(anchor_image, anchor, reference_->image[0], left_ref[quad.left_ref].pt, params_.refinement, pl_ref);
-      refineMatch(anchor_image, anchor, reference_->image[1], right_ref[quad.right_ref].pt, params_.refinement, pr_ref);
-      refineMatch(anchor_image, anchor, current_->image[1], right_cur[quad.right_cur].pt, params_.refinement, pr_cur);
+      refiner.refine(reference_->image[0], left_ref[quad.left_ref].pt, pl_ref);
+      refiner.refine(reference_->image[1], right_ref[quad.right_ref].pt, pr_ref);
+      refiner.refine(current_->image[1], right_cur[quad.right_cur].pt, pr_cur);
     }
     // Undo the disparity offset learnt so far (see OdometryParams::disparity_offset_px).
     pr_ref.x -= static_cast<float>(disparity_offset_);

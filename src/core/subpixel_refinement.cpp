@@ -62,12 +62,36 @@ double parabolaVertex(double c_minus, double c_zero, double c_plus)
 
 }  // namespace
 
-bool refineMatch(const cv::Mat& anchor, const cv::Point& anchor_point, const cv::Mat& target, const cv::Point& start,
-                 const RefinementParams& params, cv::Point2f& refined)
+SubpixelRefiner::SubpixelRefiner(const RefinementParams& params) : params_(params)
+{
+}
+
+bool SubpixelRefiner::setAnchor(const cv::Mat& image, const cv::Point& point)
+{
+  anchor_ = &image;
+  point_ = point;
+  bias_ = cv::Point2f(0.0f, 0.0f);
+  valid_ = inside(image, point, params_.patch_radius_px + 1);
+  if (!valid_)
+    return false;
+  // The parabola through an asymmetric cost has its vertex off the minimum even when the match
+  // is exact: fitted to the patch against itself, the vertex is that bias. Subtracting it from
+  // every fit makes an exact match exact (the same stereo pair twice gives zero motion) and
+  // removes the first-order part of the error for small shifts.
+  const int r = params_.patch_radius_px;
+  double cost[9];
+  for (int i = 0; i < 9; ++i)
+    cost[i] = zeroMeanSsd(image, point, image, cv::Point(point.x + i % 3 - 1, point.y + i / 3 - 1), r);
+  bias_.x = static_cast<float>(parabolaVertex(cost[3], cost[4], cost[5]));
+  bias_.y = static_cast<float>(parabolaVertex(cost[1], cost[4], cost[7]));
+  return true;
+}
+
+bool SubpixelRefiner::refine(const cv::Mat& target, const cv::Point& start, cv::Point2f& refined) const
 {
   refined = cv::Point2f(static_cast<float>(start.x), static_cast<float>(start.y));
-  const int r = params.patch_radius_px;
-  if (!inside(anchor, anchor_point, r) || !inside(target, start, r + 1 + params.max_shift_px))
+  const int r = params_.patch_radius_px;
+  if (!valid_ || !inside(target, start, r + 1 + params_.max_shift_px))
     return false;
 
   cv::Point centre = start;
@@ -78,20 +102,29 @@ bool refineMatch(const cv::Mat& anchor, const cv::Point& anchor_point, const cv:
     for (int i = 0; i < 9; ++i)
     {
       const cv::Point p(centre.x + i % 3 - 1, centre.y + i / 3 - 1);
-      cost[i] = zeroMeanSsd(anchor, anchor_point, target, p, r);
+      cost[i] = zeroMeanSsd(*anchor_, point_, target, p, r);
       if (cost[i] < cost[best])
         best = i;
     }
     if (best == 4)
       break;
-    if (shift == params.max_shift_px)
+    if (shift == params_.max_shift_px)
       return false;  // still sliding: no clear minimum near the matched corner
     centre += cv::Point(best % 3 - 1, best / 3 - 1);
   }
-  if (!(cost[3] - 2.0 * cost[4] + cost[5] > 0.0) && !(cost[1] - 2.0 * cost[4] + cost[7] > 0.0)) return false;  // flat
-  refined.x = static_cast<float>(centre.x + parabolaVertex(cost[3], cost[4], cost[5]));
-  refined.y = static_cast<float>(centre.y + parabolaVertex(cost[1], cost[4], cost[7]));
+  if (!(cost[3] - 2.0 * cost[4] + cost[5] > 0.0) && !(cost[1] - 2.0 * cost[4] + cost[7] > 0.0))
+    return false;  // flat patch: no minimum to refine
+  refined.x = static_cast<float>(centre.x + parabolaVertex(cost[3], cost[4], cost[5]) - bias_.x);
+  refined.y = static_cast<float>(centre.y + parabolaVertex(cost[1], cost[4], cost[7]) - bias_.y);
   return true;
+}
+
+bool refineMatch(const cv::Mat& anchor, const cv::Point& anchor_point, const cv::Mat& target, const cv::Point& start,
+                 const RefinementParams& params, cv::Point2f& refined)
+{
+  SubpixelRefiner refiner(params);
+  refined = cv::Point2f(static_cast<float>(start.x), static_cast<float>(start.y));
+  return refiner.setAnchor(anchor, anchor_point) && refiner.refine(target, start, refined);
 }
 
 }  // namespace msd_vo

@@ -276,7 +276,11 @@ RandomStereo randomStereo(std::uint32_t seed, int points, int clutter)
 TEST(CircleMatcherStereo, RandomSceneHighRecallNoWrongPair)
 {
   const RandomStereo s = randomStereo(5, 400, 100);
-  const std::vector<StereoPair> pairs = stereoMatches(MatcherParams(), s.left, s.right);
+  // The matching logic, not the approximate search: with the default 12 checks, random 108-D
+  // descriptors (far harder for a kd-tree than real ones) lose a few true neighbours.
+  MatcherParams params;
+  params.kdtree_checks = 64;
+  const std::vector<StereoPair> pairs = stereoMatches(params, s.left, s.right);
   int correct = 0;
   std::set<int> lefts;
   std::set<int> rights;

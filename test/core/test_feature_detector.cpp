@@ -244,6 +244,7 @@ TEST(FeatureDetector, LowTextureCellsAreRedetected)
   cv::Mat image(240, 480, CV_8UC1, cv::Scalar(100));
   DetectorParams params;
   params.cell_size_px = 40;
+  params.min_corners_per_cell = 3;  // re-detection is off by default
   const int border = 13;
   const DetectionGrid grid(image.size(), border, params.cell_size_px);
   std::vector<bool> faint(static_cast<size_t>(grid.cellCount()), false);
@@ -315,7 +316,8 @@ TEST(FeatureDetector, RedetectionSeesCornersOnCellEdges)
   // Faint dots only (every cell is re-detected), on the first column and the
   // last row of each cell: found only if FAST runs on the cell padded by 3 px.
   cv::Mat image(200, 300, CV_8UC1, cv::Scalar(100));
-  const DetectorParams params;
+  DetectorParams params;
+  params.min_corners_per_cell = 3;  // re-detection is off by default
   const int border = 13;
   const DetectionGrid grid(image.size(), border, params.cell_size_px);
   std::vector<cv::Point> dots;
@@ -377,20 +379,32 @@ TEST(FeatureDetector, KittiCountsAndSpread)
   {
     GTEST_SKIP() << "MSD_VO_DATA is not set (e.g. MSD_VO_DATA=/work/shared/data): skipping the KITTI check";
   }
+  // Defaults (cap 7 per 40 px cell, no re-detection): about a thousand corners on most cells.
+  // With re-detection of cells below 3 corners, the low-texture cells (sky, road) fill too.
+  DetectorParams redetect;
+  redetect.min_corners_per_cell = 3;
   FeatureDetector detector{ DetectorParams() };
+  FeatureDetector redetector(redetect);
   for (const char* name : { "image_0/000000.png", "image_1/000053.png" })
   {
     const std::string path = std::string(data) + "/kitti_raw_0001/" + name;
     const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(image.empty()) << "cannot read " << path;
+    const DetectionGrid grid(image.size(), 13, detector.params().cell_size_px);
     std::vector<cv::KeyPoint> corners;
     detector.detect(image, 13, corners);
-    EXPECT_GE(corners.size(), 1000u) << path;
-    EXPECT_LE(corners.size(), 2500u) << path;
-    const DetectionGrid grid(image.size(), 13, detector.params().cell_size_px);
-    const std::vector<int> counts = countPerCell(grid, corners);
-    const long occupied = std::count_if(counts.begin(), counts.end(), [](int n) { return n > 0; });
-    EXPECT_GE(occupied, grid.cellCount() * 8 / 10) << path << ": corners not spread over the image";
+    EXPECT_GE(corners.size(), 800u) << path;
+    EXPECT_LE(corners.size(), 1500u) << path;
+    std::vector<int> counts = countPerCell(grid, corners);
+    long occupied = std::count_if(counts.begin(), counts.end(), [](int n) { return n > 0; });
+    EXPECT_GE(occupied, grid.cellCount() * 6 / 10) << path << ": corners not spread over the image";
+    const long occupied_default = occupied;
+
+    redetector.detect(image, 13, corners);
+    counts = countPerCell(grid, corners);
+    occupied = std::count_if(counts.begin(), counts.end(), [](int n) { return n > 0; });
+    EXPECT_GE(occupied, grid.cellCount() * 8 / 10) << path << ": re-detection did not reach the low-texture cells";
+    EXPECT_GT(occupied, occupied_default) << path;
   }
 }
 

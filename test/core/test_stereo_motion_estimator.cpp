@@ -409,6 +409,7 @@ TEST(StereoMotionEstimator, CovarianceIsConsistentWithTheError)
   const StereoCamera camera = kittiCamera();
   std::mt19937 rng(9);
   EstimatorParams params;
+  params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
   params.inlier_threshold_px = 5.0;
   StereoMotionEstimator estimator(params);
   const int trials = 200;
@@ -436,6 +437,7 @@ TEST(StereoMotionEstimator, ReferenceNoiseModelKeepsTheCovarianceConsistent)
   // s^2 (J^T J)^-1 overconfident; reference_noise_ratio = 1 models it.
   const StereoCamera camera = kittiCamera();
   EstimatorParams params;
+  params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
   params.inlier_threshold_px = 4.0;
   double mean_nees[2] = { 0.0, 0.0 };
   for (const int model : { 0, 1 })
@@ -569,6 +571,7 @@ TEST(StereoMotionEstimator, JointRefinementCovarianceIsConsistent)
   const StereoCamera camera = kittiCamera();
   std::mt19937 rng(23);
   EstimatorParams params;
+  params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
   params.inlier_threshold_px = 4.0;
   StereoMotionEstimator estimator(params);
   const int trials = 200;
@@ -616,6 +619,7 @@ TEST(StereoMotionEstimator, CovarianceScaleMultipliesTheCovariance)
   std::mt19937 rng(10);
   const Scene scene = makeScene(rng, camera, randomMotion(rng, 1.0, 2.0 * kDeg), 100, 0.5, 0.0);
   EstimatorParams params;
+  params.covariance_scale = 1.0;
   const MotionEstimate plain =
       StereoMotionEstimator(params).estimate(camera, scene.data, Eigen::Isometry3d::Identity());
   params.covariance_scale = 4.0;

@@ -160,16 +160,25 @@ class BagRegression(unittest.TestCase):
             shutil.rmtree(cls.work, ignore_errors=True)
 
     @classmethod
-    def start(cls, command):
-        # A process group of its own, so that cleanup reaches any child too.
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                   universal_newlines=True, start_new_session=True)
+    def start(cls, name, command):
+        """Starts a program in the background, output to WORK/NAME.log, in a process group of its own."""
+        log = open(os.path.join(cls.work, name + ".log"), "w")
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        log.close()
+        process.log = log.name
         cls.processes.append(process)
         return process
 
+    @staticmethod
+    def logTail(process):
+        with open(process.log) as f:
+            return f.read()[-2000:]
+
     @classmethod
     def runPipeline(cls):
-        p = lambda name, default: rospy.get_param("~" + name, default)  # noqa: E731
+        def p(name, default):
+            return rospy.get_param("~" + name, default)
+
         frames = int(p("frames", 0))
         config = p("config", os.path.join(rospkg.RosPack().get_path(PKG), "config", "msd_vo.yaml"))
         odometry_topic = p("odometry_topic", "/stereo_odometry/odometry")
@@ -216,24 +225,24 @@ class BagRegression(unittest.TestCase):
         recorder = Recorder(inputs[0], odometry_topic, info_topic)
         recorded = os.path.join(work, "recorded.bag")
         # The recorder and player themselves, not the rosbag front end: wait() then means the bag is closed.
-        record = cls.start([program("record", "rosbag"), "--quiet", "-O", recorded, odometry_topic, "/tf_static",
-                            "__name:=bag_regression_recorder"])
+        record = cls.start("record", [program("record", "rosbag"), "--quiet", "-O", recorded, odometry_topic,
+                                      "/tf_static", "__name:=bag_regression_recorder"])
         while "/bag_regression_recorder" not in subscribers(odometry_topic):
             if time.monotonic() > deadline or record.poll() is not None:
-                raise RuntimeError("rosbag record did not start: %s" % record.stderr.read())
+                raise RuntimeError("rosbag record did not start: %s" % cls.logTail(record))
             time.sleep(0.2)
         time.sleep(0.5)  # our own image subscriber connects asynchronously
 
         # 3. Play. The node must keep up: every image it misses is a dropped frame.
         play_started = time.monotonic()
-        play = cls.start([program("play", "rosbag"), "--quiet", "--clock", "-r", str(rate), bag,
+        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "-r", str(rate), bag,
                           "__name:=bag_regression_player"])
         try:
             play.wait(timeout=600)
         except subprocess.TimeoutExpired:
             raise RuntimeError("rosbag play did not finish within 600 s")
         if play.returncode != 0:
-            raise RuntimeError("rosbag play failed (exit %d): %s" % (play.returncode, play.stderr.read()))
+            raise RuntimeError("rosbag play failed (exit %d): %s" % (play.returncode, cls.logTail(play)))
         play_seconds = time.monotonic() - play_started
         # The last frames are still in flight: wait until every image is answered or nothing came for 3 s.
         while True:
@@ -243,12 +252,17 @@ class BagRegression(unittest.TestCase):
             if done or idle > 3.0:
                 break
             time.sleep(0.05)
+        with recorder.lock:
+            if recorder.odometry_count == 0:
+                raise RuntimeError("rosbag play published %d images on %s but no odometry came back on %s: see the "
+                                   "odometry's log (synchronisation, camera_info, tf)"
+                                   % (len(recorder.image_times), inputs[0], odometry_topic))
         time.sleep(0.5)  # let rosbag record write the last message
         recorder.close()
         os.killpg(record.pid, signal.SIGINT)  # rosbag record closes the bag on SIGINT
         record.wait(timeout=30)
         if not os.path.exists(recorded):
-            raise RuntimeError("rosbag record wrote no %s: %s" % (recorded, record.stderr.read()))
+            raise RuntimeError("rosbag record wrote no %s: %s" % (recorded, cls.logTail(record)))
 
         # 4. Recorded odometry -> KITTI poses (+ the ground truth at the same stamps) -> metrics.
         estimate = os.path.join(work, "estimate.txt")
@@ -344,7 +358,8 @@ class BagRegression(unittest.TestCase):
         position_tolerance = float(rospy.get_param("~offline_position_tolerance", 1e-6))
         rotation_tolerance = float(rospy.get_param("~offline_rotation_tolerance", 1e-6))
         rospy.loginfo("largest difference to the offline runner: %.3g m, %.3g (rotation entries)", position, rotation)
-        self.assertLessEqual(position, position_tolerance, "position differs from the offline runner by %g m" % position)
+        self.assertLessEqual(position, position_tolerance,
+                             "position differs from the offline runner by %g m" % position)
         self.assertLessEqual(rotation, rotation_tolerance, "rotation differs from the offline runner by %g" % rotation)
 
 

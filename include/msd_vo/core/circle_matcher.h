@@ -27,8 +27,11 @@ struct ImageFeatures
 struct MatcherParams
 {
   int kdtree_trees = 1;                 ///< randomised kd-trees in the FLANN index
-  int kdtree_checks = 32;               ///< leaves visited per query: recall vs speed
+  int kdtree_checks = 12;               ///< leaves visited per query: recall vs speed
   int knn = 8;                          ///< neighbours fetched per query before the geometric constraints
+  /// Weight of the image row in the kd-tree key [1/px] (see circle_matcher.cpp): 0.02 makes a row
+  /// 10 px away cost as much as a descriptor distance of 0.2 (unit-length descriptors).
+  double row_weight = 0.02;
   double ratio = 0.9;                   ///< accept when best < ratio * second best descriptor distance (1 = off)
   bool mutual_check = true;             ///< keep one-to-one matches: a train feature goes to its best query only
   double max_row_difference_px = 1.0;   ///< stereo: |v_left - v_right| tolerance [px]
@@ -71,7 +74,12 @@ struct QuadMatch
 class CircleMatcher
 {
 public:
-  explicit CircleMatcher(const MatcherParams& params);
+  /**
+   * @param params matching parameters
+   * @param descriptor_scales scales of the descriptors (MSD: patch sizes): the kd-tree key sums
+   *        the descriptor over them; 1 indexes the whole descriptor
+   */
+  explicit CircleMatcher(const MatcherParams& params, int descriptor_scales = 1);
   ~CircleMatcher();
   CircleMatcher(const CircleMatcher&) = delete;
   CircleMatcher& operator=(const CircleMatcher&) = delete;
@@ -122,11 +130,19 @@ private:
   /// Index of the right feature within @p radius_px of @p centre nearest to @p query (-1: none).
   int nearestRight(const float* query, const cv::Point2f& centre, double radius_px, const ImageFeatures& right,
                    float* squared_distance) const;
-  /// Best neighbour of @p query in the tree among those @p admissible accepts, after the ratio test.
+  /// The kd-tree key of a descriptor seen on image row @p row (key_dims_ floats).
+  void makeKey(const float* descriptor, float row, float* key) const;
+  /// Best neighbour of @p query (a descriptor, expected on image row @p row) among those
+  /// @p admissible accepts, after the ratio test.
   template <typename Admissible>
-  bool bestMatch(const float* query, Admissible admissible, Candidate& best);
+  bool bestMatch(const float* query, float row, Admissible admissible, Candidate& best);
 
   MatcherParams params_;
+  int scales_ = 1;
+  int key_dims_ = 0;
+  cv::Mat keys_;                                  // one key per current left feature
+  std::vector<float> query_key_;
+  std::vector<std::pair<float, int>> ranked_;     // (full distance, train index) of the neighbours
   std::unique_ptr<Index> index_;
   const ImageFeatures* left_cur_ = nullptr;
   std::vector<int> knn_indices_;

@@ -23,8 +23,9 @@ struct DetectorParams
   int fast_threshold = 30;          ///< FAST intensity threshold [grey levels], 1..254
   int fast_threshold_low = 10;      ///< threshold used again in cells that got too few corners [grey levels], 1..fast_threshold
   int cell_size_px = 40;            ///< nominal grid cell edge [px], >= 1; see DetectionGrid for the exact cells
-  int max_corners_per_cell = 10;    ///< cap: keep the strongest N corners per cell [corners], >= 1
-  int min_corners_per_cell = 3;     ///< below this a cell is re-detected with fast_threshold_low [corners], 0..max
+  int max_corners_per_cell = 7;     ///< cap: keep the strongest N corners per cell [corners], >= 1
+  int min_corners_per_cell = 0;     ///< below this a cell is re-detected with fast_threshold_low [corners], 0..max;
+                                    ///< 0 = off (the default: on KITTI the extra corners cost ~3 ms a frame)
   bool nonmax_suppression = true;   ///< FAST non-maximum suppression (3x3, on the FAST score) [on/off]
 
   /**

@@ -58,7 +58,12 @@ struct EstimatorParams
   /// camera moves through points at several depths; the caller accumulates it over frames (see
   /// StereoOdometry) and passes that as a prior.
   bool estimate_disparity_offset = true;
-  double covariance_scale = 1.0;        ///< calibration factor multiplying the covariance [-], > 0
+  /// Calibration factor multiplying the covariance [-], > 0. The normal equations assume independent
+  /// pixel errors; real matches share errors (calibration, refinement, the disparity offset) that
+  /// do not average out over a hundred inliers. 20 was calibrated on the first half of KITTI raw
+  /// 2011_09_26_drive_0001 against its GPS/INS ground truth moved to the image times (mean NEES
+  /// 132 -> 6.6); on the second half it gives 5.8. On clean synthetic images it is conservative (~1).
+  double covariance_scale = 20.0;
   double residual_std_floor_px = 0.05;  ///< lower bound on the residual standard deviation used for the
                                         ///< covariance, keeps it positive definite on noise-free data [px], > 0
   unsigned int seed = 42;               ///< RANSAC random seed (std::mt19937), applied at every estimate()

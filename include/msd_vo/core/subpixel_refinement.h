@@ -16,7 +16,13 @@ namespace msd_vo
  * The refinement takes the patch around the anchor corner (current left image, integer position)
  * and finds, in each of the other three images, the sub-pixel position where that patch fits
  * best: zero-mean SSD on the 3x3 integer offsets around the matched corner (moving to a lower
- * neighbour up to max_shift_px times), then a parabola through the cost along x and along y.
+ * neighbour up to max_shift_px times), then a parabola through the cost along x and along y,
+ * minus the vertex the same fit gives for the anchor patch against itself (the fit's bias on
+ * this patch: an exact match then refines to exactly itself).
+ *
+ * Hand-written: OpenCV's cv::matchTemplate computes such a cost surface but costs a call with
+ * its set-up per match for 9 values; cv::calcOpticalFlowPyrLK refines iteratively but has no
+ * brightness offset term, and in our runs on kitti_raw_0001 it gave a larger rotational error.
  */
 struct RefinementParams
 {
@@ -29,7 +35,38 @@ struct RefinementParams
 };
 
 /**
- * @brief Finds where the anchor patch fits best in @p target near an integer position.
+ * @brief Refines matches of one anchor corner in other images (see RefinementParams).
+ */
+class SubpixelRefiner
+{
+public:
+  explicit SubpixelRefiner(const RefinementParams& params);
+
+  /**
+   * @brief Takes the patch around @p point of @p image (CV_8UC1, kept by reference) as the anchor.
+   * @return false when the patch leaves the image; refine() then fails too
+   */
+  bool setAnchor(const cv::Mat& image, const cv::Point& point);
+
+  /**
+   * @brief Where the anchor patch fits best in @p target near the integer position @p start.
+   * @param refined output: sub-pixel position in @p target [px]; @p start when false is returned
+   * @return false when the patch leaves the target, the cost keeps sliding past max_shift_px or
+   *         is flat (no minimum); the match can still be used at pixel accuracy
+   */
+  bool refine(const cv::Mat& target, const cv::Point& start, cv::Point2f& refined) const;
+
+private:
+  RefinementParams params_;
+  const cv::Mat* anchor_ = nullptr;
+  cv::Point point_;
+  cv::Point2f bias_;
+  bool valid_ = false;
+};
+
+/**
+ * @brief Finds where the anchor patch fits best in @p target near an integer position (one-off
+ *        use of SubpixelRefiner).
  * @param anchor image of the anchor corner (CV_8UC1)
  * @param anchor_point integer anchor position [px]
  * @param target image to search (CV_8UC1, may be the same size or another)
