@@ -59,7 +59,7 @@ catkin_package(
 # ---------------------------------------------------------------------------
 # The core gets its include path per target, never from catkin_INCLUDE_DIRS,
 # and is linked with --no-undefined: a ROS symbol used in the core fails the
-# link. test/core_is_ros_free.sh additionally rejects ROS includes in its
+# link. test/core/test_layering.cpp additionally rejects ROS includes in its
 # sources, because on Debian the ROS headers live in /usr/include.
 add_library(msd_vo_core SHARED
   src/core/stereo_camera.cpp
@@ -261,6 +261,10 @@ if(CATKIN_ENABLE_TESTING)
   # <<< tests: core motion estimation
 
   # >>> tests: core matching + pipeline
+  catkin_add_gtest(test_layering test/core/test_layering.cpp)
+  if(TARGET test_layering)
+    target_compile_definitions(test_layering PRIVATE MSD_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  endif()
   catkin_add_gtest(test_circle_matcher test/core/test_circle_matcher.cpp)
   target_link_libraries(test_circle_matcher msd_vo_core)
   catkin_add_gtest(test_bucketing test/core/test_bucketing.cpp)

@@ -8,6 +8,7 @@ string status            # "ok", "first_frame", "invalid_input", "too_few_corner
 string reason            # why the status is not "ok" (empty when ok)
 bool ok                  # true when this frame's motion was estimated from the images
 bool reference_changed   # this frame became the reference frame for the next ones
+float64 disparity_offset_px  # disparity offset of the rectified pair learnt so far [px] (see config/msd_vo.yaml)
 
 # Counts per pipeline step
 int32 corners_left       # FAST corners kept in the left image

@@ -23,6 +23,7 @@ DEBIAN_PACKAGES=(
   catkin python3-catkin-pkg python3-rospkg ros-environment ros-cmake-modules
   libroscpp-dev rosout python3-roslaunch rosbash rospack-tools
   python3-rostopic python3-rosservice python3-rosnode python3-rosmsg python3-rosparam
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-std-srvs python3-tf2-msgs
   libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
   libtf2-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev
   libcv-bridge-dev libimage-transport-dev libimage-geometry-dev libmessage-filters-dev

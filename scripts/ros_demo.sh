@@ -23,7 +23,7 @@ Options:
   --standalone    run stereo_odometry_node instead of the nodelet
   --rviz          also open rviz (config/rviz/kitti.rviz; needs a display)
   --screenshot PNG  run rviz headless (Xvfb, 1280x800) with config/rviz/kitti.rviz and save what
-                  it shows when the bag has played (how doc/rviz_kitti.png is made); fails when
+                  it shows when the bag has played (how doc/rviz_synthetic_street.png is made); fails when
                   rviz does not come up with the config
   -h, --help      print this help
 
@@ -194,7 +194,7 @@ record_pid="${pids[-1]}"
 wait_for "rosbag record" 30 "'/ros_demo_recorder' in subs.get('/stereo_odometry/odometry', [])"
 
 say "5/6 playing the bag at rate ${rate} (rosbag play --clock)"
-start "${ROS_LOG_DIR}/play.log" rosrun rosbag play --clock -r "${rate}" "${bag}"
+start "${ROS_LOG_DIR}/play.log" rosrun rosbag play --clock -d 0.5 -r "${rate}" "${bag}"
 play_pid="${pids[-1]}"
 wait "${play_pid}" || fail "rosbag play failed (see ${ROS_LOG_DIR}/play.log)"
 sleep 2  # the odometry of the last frames is still on its way

@@ -51,7 +51,7 @@ void writeStatsHeader(std::ostream& csv)
 {
   csv << "frame,stamp,status,reference_changed,corners_left,corners_right,stereo_matches,temporal_matches,"
          "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
-         "read_ms\n";
+         "read_ms,disparity_offset_px\n";
 }
 
 void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResult& r, double read_ms)
@@ -62,7 +62,8 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << (r.reference_changed ? 1 : 0) << ',' << c.corners_left << ',' << c.corners_right << ',' << c.stereo_matches
       << ',' << c.temporal_matches << ',' << c.circular_matches << ',' << c.bucketed_matches << ',' << c.inliers
       << ',' << std::fixed << std::setprecision(3) << t.detect_ms << ',' << t.describe_ms << ',' << t.match_ms
-      << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << std::defaultfloat << '\n';
+      << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << ',' << r.disparity_offset_px
+      << std::defaultfloat << '\n';
 }
 
 /// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
@@ -260,9 +261,13 @@ int main(int argc, char** argv)
     {
       const msd_vo::KittiMetricResult metric = msd_vo::computeKittiMetric(sequence.groundTruth(), poses);
       const msd_vo::AteResult ate = msd_vo::computeAte(sequence.groundTruth(), poses);
-      std::cout << std::setprecision(4) << "accuracy vs poses.txt (" << metric.rule_description
-                << "): translational error " << metric.translation_error_percent << " %, rotational error "
-                << metric.rotation_error_deg_per_m << " deg/m, ATE RMSE " << ate.translation.rmse << " m\n";
+      if (metric.path_length < 1.0)
+        std::cout << std::setprecision(4) << "accuracy vs poses.txt: the camera moves " << metric.path_length
+                  << " m in all, too little for errors per metre; ATE RMSE " << ate.translation.rmse << " m\n";
+      else
+        std::cout << std::setprecision(4) << "accuracy vs poses.txt (" << metric.rule_description
+                  << "): translational error " << metric.translation_error_percent << " %, rotational error "
+                  << metric.rotation_error_deg_per_m << " deg/m, ATE RMSE " << ate.translation.rmse << " m\n";
       printCovarianceCheck(sequence, motions, covariances, tracked);
     }
   }

@@ -56,24 +56,24 @@ std::string DetectorParams::validate() const
   std::ostringstream why;
   if (fast_threshold < 1 || fast_threshold > 254)
   {
-    why << "detector fast_threshold must be in 1..254 grey levels (got " << fast_threshold << ")";
+    why << "detector/fast_threshold must be in 1..254 grey levels (got " << fast_threshold << ")";
   }
   else if (fast_threshold_low < 1 || fast_threshold_low > fast_threshold)
   {
-    why << "detector fast_threshold_low must be in 1..fast_threshold (" << fast_threshold << "), got "
+    why << "detector/fast_threshold_low must be in 1..fast_threshold (" << fast_threshold << "), got "
         << fast_threshold_low;
   }
   else if (cell_size_px < 1)
   {
-    why << "detector cell_size_px must be >= 1 px (got " << cell_size_px << ")";
+    why << "detector/cell_size_px must be >= 1 px (got " << cell_size_px << ")";
   }
   else if (max_corners_per_cell < 1)
   {
-    why << "detector max_corners_per_cell must be >= 1 (got " << max_corners_per_cell << ")";
+    why << "detector/max_corners_per_cell must be >= 1 (got " << max_corners_per_cell << ")";
   }
   else if (min_corners_per_cell < 0 || min_corners_per_cell > max_corners_per_cell)
   {
-    why << "detector min_corners_per_cell must be in 0..max_corners_per_cell (" << max_corners_per_cell
+    why << "detector/min_corners_per_cell must be in 0..max_corners_per_cell (" << max_corners_per_cell
         << "), got " << min_corners_per_cell;
   }
   return why.str();

@@ -24,7 +24,7 @@ std::string MsdParams::validate() const
   std::ostringstream why;
   if (patch_sizes.empty())
   {
-    why << "MSD patch_sizes is empty: give at least one odd patch side, e.g. [9, 15, 25]";
+    why << "descriptor/patch_sizes is empty: give at least one odd patch side, e.g. [9, 15, 25]";
     return why.str();
   }
   for (size_t s = 0; s < patch_sizes.size(); ++s)
@@ -32,19 +32,19 @@ std::string MsdParams::validate() const
     const int p = patch_sizes[s];
     if (p < 3 || p % 2 == 0)
     {
-      why << "MSD patch_sizes[" << s << "] = " << p << " must be odd and >= 3 px (a patch is centred on a pixel)";
+      why << "descriptor/patch_sizes[" << s << "] = " << p << " must be odd and >= 3 px (a patch is centred on a pixel)";
       return why.str();
     }
     if (s > 0 && p <= patch_sizes[s - 1])
     {
-      why << "MSD patch_sizes must be strictly ascending (patch_sizes[" << s << "] = " << p
+      why << "descriptor/patch_sizes must be strictly ascending (patch_sizes[" << s << "] = " << p
           << " after " << patch_sizes[s - 1] << ")";
       return why.str();
     }
   }
   if (sub_regions < 1 || sub_regions > patch_sizes.front())
   {
-    why << "MSD sub_regions must be in 1..smallest patch size (" << patch_sizes.front() << " px), got "
+    why << "descriptor/sub_regions must be in 1..smallest patch size (" << patch_sizes.front() << " px), got "
         << sub_regions;
   }
   return why.str();

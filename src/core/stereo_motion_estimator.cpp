@@ -1,5 +1,7 @@
 #include "msd_vo/core/stereo_motion_estimator.h"
 
+#include "msd_vo/core/se3.h"
+
 #include <Eigen/Cholesky>
 
 #include <algorithm>
@@ -153,55 +155,55 @@ std::string EstimatorParams::validate() const
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (ransac_iterations < 1)
   {
-    why << "ransac_iterations must be >= 1 (got " << ransac_iterations << ")";
+    why << "estimator/ransac_iterations must be >= 1 (got " << ransac_iterations << ")";
   }
   else if (ransac_min_iterations < 0)
   {
-    why << "ransac_min_iterations must be >= 0 (got " << ransac_min_iterations << ")";
+    why << "estimator/ransac_min_iterations must be >= 0 (got " << ransac_min_iterations << ")";
   }
   else if (!(ransac_confidence > 0.0 && ransac_confidence <= 1.0))
   {
-    why << "ransac_confidence must be in (0, 1] (got " << ransac_confidence << "); 1 disables early termination";
+    why << "estimator/ransac_confidence must be in (0, 1] (got " << ransac_confidence << "); 1 disables early termination";
   }
   else if (!(std::isfinite(min_sample_spread_px) && min_sample_spread_px >= 0.0))
   {
-    why << "min_sample_spread_px must be >= 0 (got " << min_sample_spread_px << ")";
+    why << "estimator/min_sample_spread_px must be >= 0 (got " << min_sample_spread_px << ")";
   }
   else if (!positive(inlier_threshold_px))
   {
-    why << "inlier_threshold_px must be positive (got " << inlier_threshold_px << ")";
+    why << "estimator/inlier_threshold_px must be positive (got " << inlier_threshold_px << ")";
   }
   else if (min_inliers < 3)
   {
-    why << "min_inliers must be >= 3, the size of a minimal sample (got " << min_inliers << ")";
+    why << "estimator/min_inliers must be >= 3, the size of a minimal sample (got " << min_inliers << ")";
   }
   else if (max_iterations < 1)
   {
-    why << "max_iterations must be >= 1 (got " << max_iterations << ")";
+    why << "estimator/max_iterations must be >= 1 (got " << max_iterations << ")";
   }
   else if (!positive(convergence_step))
   {
-    why << "convergence_step must be positive (got " << convergence_step << ")";
+    why << "estimator/convergence_step must be positive (got " << convergence_step << ")";
   }
   else if (refinement_rounds < 1)
   {
-    why << "refinement_rounds must be >= 1 (got " << refinement_rounds << ")";
+    why << "estimator/refinement_rounds must be >= 1 (got " << refinement_rounds << ")";
   }
   else if (!positive(huber_threshold_px))
   {
-    why << "huber_threshold_px must be positive (got " << huber_threshold_px << ")";
+    why << "estimator/huber_threshold_px must be positive (got " << huber_threshold_px << ")";
   }
   else if (!(std::isfinite(reference_noise_ratio) && reference_noise_ratio >= 0.0))
   {
-    why << "reference_noise_ratio must be >= 0 (got " << reference_noise_ratio << ")";
+    why << "estimator/reference_noise_ratio must be >= 0 (got " << reference_noise_ratio << ")";
   }
   else if (!positive(covariance_scale))
   {
-    why << "covariance_scale must be positive (got " << covariance_scale << ")";
+    why << "estimator/covariance_scale must be positive (got " << covariance_scale << ")";
   }
   else if (!positive(residual_std_floor_px))
   {
-    why << "residual_std_floor_px must be positive (got " << residual_std_floor_px << ")";
+    why << "estimator/residual_std_floor_px must be positive (got " << residual_std_floor_px << ")";
   }
   return why.str();
 }
@@ -463,13 +465,6 @@ bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorresponde
 namespace
 {
 
-Eigen::Matrix3d skewSymmetric(const Eigen::Vector3d& v)
-{
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 /// Residuals (u, v) in the left and right image of a point given in that stereo pair's left
 /// camera frame, and their Jacobian with respect to the point. False behind the camera.
 bool projectStereo(const StereoCamera& camera, const Eigen::Vector3d& p, const Eigen::Vector2d& left,
@@ -551,7 +546,7 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
       r[2] += offset;
       Eigen::Matrix<double, 4, 7> j_global = Eigen::Matrix<double, 4, 7>::Zero();
       j_global.leftCols<3>() = j;
-      j_global.block<4, 3>(0, 3) = -j * skewSymmetric(y);
+      j_global.block<4, 3>(0, 3) = -j * skew(y);
       j_global(2, 6) = 1.0;
       const Eigen::Matrix<double, 4, 3> j_point = j * rotation;
       point_block.noalias() += j_point.transpose() * j_point;

@@ -1,5 +1,7 @@
 #include "msd_vo/core/stereo_odometry.h"
 
+#include "msd_vo/core/se3.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -38,23 +40,6 @@ Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& t)
   Eigen::Isometry3d out = t;
   out.linear() = Eigen::Quaterniond(t.linear()).normalized().toRotationMatrix();
   return out;
-}
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v)
-{
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
-/// Adjoint of an SE(3) element for tangent vectors ordered (translation, rotation).
-Covariance6d adjoint(const Eigen::Isometry3d& t)
-{
-  Covariance6d ad = Covariance6d::Zero();
-  ad.topLeftCorner<3, 3>() = t.linear();
-  ad.topRightCorner<3, 3>() = skew(t.translation()) * t.linear();
-  ad.bottomRightCorner<3, 3>() = t.linear();
-  return ad;
 }
 
 TrackingStatus trackingStatusOf(EstimateStatus status)

@@ -1,5 +1,7 @@
 #include "msd_vo/ros/conversions.h"
 
+#include "msd_vo/core/se3.h"
+
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
@@ -20,13 +22,6 @@ namespace
 // Two rectified images share fx, fy, cx, cy up to the rounding of the tool that wrote them; a
 // larger difference shifts every disparity and so every depth.
 constexpr double kIntrinsicsTolerancePx = 0.01;
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v)
-{
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
 
 bool allZero(const boost::array<double, 12>& p)
 {
@@ -182,18 +177,9 @@ Eigen::Isometry3d baseToCamera(const Eigen::Isometry3d& T_base_cam, const Eigen:
   return T_base_cam.inverse() * base * T_base_cam;
 }
 
-Covariance6d se3Adjoint(const Eigen::Isometry3d& T)
-{
-  Covariance6d ad = Covariance6d::Zero();
-  ad.topLeftCorner<3, 3>() = T.linear();
-  ad.topRightCorner<3, 3>() = skew(T.translation()) * T.linear();
-  ad.bottomRightCorner<3, 3>() = T.linear();
-  return ad;
-}
-
 Covariance6d covarianceCameraToBase(const Eigen::Isometry3d& T_base_cam, const Covariance6d& camera_covariance)
 {
-  const Covariance6d ad = se3Adjoint(T_base_cam);
+  const Covariance6d ad = adjoint(T_base_cam);
   return ad * camera_covariance * ad.transpose();
 }
 
@@ -281,6 +267,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.reason = result.reason;
   info.ok = result.ok();
   info.reference_changed = result.reference_changed;
+  info.disparity_offset_px = result.disparity_offset_px;
   info.corners_left = result.counts.corners_left;
   info.corners_right = result.counts.corners_right;
   info.stereo_matches = result.counts.stereo_matches;

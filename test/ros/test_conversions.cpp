@@ -1,6 +1,7 @@
 // Conversions of the ROS layer, without a ROS master: camera_info -> StereoCamera, image
 // encodings, pose / covariance / twist frame changes with a known base <- camera transform.
 
+#include "msd_vo/core/se3.h"
 #include "msd_vo/ros/conversions.h"
 
 #include <gtest/gtest.h>
@@ -230,7 +231,7 @@ TEST(Frames, AdjointMovesAPerturbationBetweenFrames)
   Eigen::Matrix<double, 6, 1> e;
   e << 0.01, -0.02, 0.03, 0.004, 0.005, -0.006;
   const Eigen::Isometry3d lhs = T * expSE3(e) * T.inverse();
-  const Eigen::Isometry3d rhs = expSE3(msd_vo::se3Adjoint(T) * e);
+  const Eigen::Isometry3d rhs = expSE3(msd_vo::adjoint(T) * e);
   EXPECT_TRUE(lhs.matrix().isApprox(rhs.matrix(), 1e-12));
 }
 

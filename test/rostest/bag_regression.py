@@ -235,7 +235,9 @@ class BagRegression(unittest.TestCase):
 
         # 3. Play. The node must keep up: every image it misses is a dropped frame.
         play_started = time.monotonic()
-        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "-r", str(rate), bag,
+        # -d: after advertising each topic, give the subscribers (already registered) time to
+        # connect, or the first frames go out before anyone listens.
+        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "-d", "0.5", "-r", str(rate), bag,
                           "__name:=bag_regression_player"])
         try:
             play.wait(timeout=600)

@@ -84,16 +84,10 @@ Eigen::Isometry3d cameraToBase(const Eigen::Isometry3d& T_base_cam, const Eigen:
 Eigen::Isometry3d baseToCamera(const Eigen::Isometry3d& T_base_cam, const Eigen::Isometry3d& base);
 
 /**
- * @brief Adjoint of an SE(3) element for tangent vectors ordered (translation, rotation) as in ROS:
- *        T * Exp(e) * T^-1 = Exp(se3Adjoint(T) * e).
- */
-Covariance6d se3Adjoint(const Eigen::Isometry3d& T);
-
-/**
  * @brief Moves a covariance of a right perturbation from the camera frame to the base frame.
  * @param T_base_cam pose of the camera in the base frame
  * @param camera_covariance (x, y, z, rx, ry, rz) covariance, perturbation in the camera frame
- * @return Ad * camera_covariance * Ad^T with Ad = se3Adjoint(T_base_cam)
+ * @return Ad * camera_covariance * Ad^T with Ad = adjoint(T_base_cam) (msd_vo/core/se3.h)
  */
 Covariance6d covarianceCameraToBase(const Eigen::Isometry3d& T_base_cam, const Covariance6d& camera_covariance);
 
