@@ -378,9 +378,11 @@ if(CATKIN_ENABLE_TESTING)
   # The programs on broken folders, bad --set values and SIGINT / SIGTERM in the middle of a run.
   catkin_add_gtest(test_offline_faults test/tools/test_offline_faults.cpp)
   target_link_libraries(test_offline_faults msd_vo_core)
-  add_dependencies(test_offline_faults kitti_odometry make_synthetic_sequence)
+  add_dependencies(test_offline_faults kitti_odometry make_synthetic_sequence evaluate_odometry kitti_to_bag)
   target_compile_definitions(test_offline_faults PRIVATE
     MSD_VO_KITTI_ODOMETRY="$<TARGET_FILE:kitti_odometry>"
-    MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>")
+    MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>"
+    MSD_VO_EVALUATE_ODOMETRY="$<TARGET_FILE:evaluate_odometry>"
+    MSD_VO_KITTI_TO_BAG="$<TARGET_FILE:kitti_to_bag>")
   # <<< tests: robustness (core, offline faults)
 endif()

@@ -215,6 +215,6 @@ int main(int argc, char** argv)
   catch (const std::exception& error)
   {
     std::cerr << "error: " << error.what() << "\n";
-    return 1;
+    return msd_vo::tools::interruptSignal() ? 128 + msd_vo::tools::interruptSignal() : 1;
   }
 }

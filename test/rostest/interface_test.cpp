@@ -17,6 +17,8 @@
 #include "msd_vo/SetPose.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
 
+#include "rostest_support.h"
+
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <gtest/gtest.h>
 #include <geometry_msgs/PoseStamped.h>
@@ -47,60 +49,21 @@
 namespace
 {
 
-constexpr double kDeadline = 20.0;  // [s] for anything the node should do
+using msd_vo::test::kDeadline;
+using msd_vo::test::SyntheticFrames;
+using msd_vo::test::toEigen;
+using msd_vo::test::toImage;
+using msd_vo::test::waitFor;
+
 constexpr double kFrameStep = 0.1;  // [s] between stamps (10 Hz, as the synthetic drive)
 constexpr int kWidth = 480;
 constexpr int kHeight = 200;
 constexpr int kFrames = 16;  // rendered; published back and forth
 
-/// Waits until @p done() holds or the deadline passes; returns done().
-bool waitFor(const std::function<bool()>& done, double seconds = kDeadline)
+/// Rendered once for all tests.
+SyntheticFrames& sequence()
 {
-  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
-  while (ros::ok() && ros::WallTime::now() < end)
-  {
-    if (done())
-      return true;
-    ros::WallDuration(0.01).sleep();
-  }
-  return done();
-}
-
-Eigen::Isometry3d toEigen(const geometry_msgs::Pose& pose)
-{
-  Eigen::Isometry3d T;
-  tf2::fromMsg(pose, T);
-  return T;
-}
-
-/// Renders the synthetic frames once for all tests.
-struct Sequence
-{
-  msd_vo::SyntheticSequenceOptions options;
-  std::vector<cv::Mat> left;
-  std::vector<cv::Mat> right;
-  std::vector<Eigen::Isometry3d> ground_truth;  // left camera i in the frame of left camera 0
-
-  Sequence()
-  {
-    options.width = kWidth;
-    options.height = kHeight;
-    options.frames = kFrames;
-    options.camera.cx -= 0.5 * (1241 - kWidth);  // centred crop of the KITTI camera
-    options.camera.cy -= 0.5 * (376 - kHeight);
-    const msd_vo::SyntheticTrajectory trajectory = msd_vo::makeSyntheticTrajectory(options);
-    const msd_vo::SyntheticWorld world = msd_vo::makeSyntheticWorld(options, trajectory);
-    left.resize(kFrames);
-    right.resize(kFrames);
-    for (int i = 0; i < kFrames; ++i)
-      msd_vo::renderSyntheticFrame(world, options, trajectory, static_cast<std::size_t>(i), left[i], right[i]);
-    ground_truth = trajectory.groundTruth();
-  }
-};
-
-Sequence& sequence()
-{
-  static Sequence s;
+  static SyntheticFrames s(kWidth, kHeight, kFrames);
   return s;
 }
 
@@ -208,7 +171,7 @@ protected:
   /// Publishes one stereo set (4 messages with the same stamp) of sequence frame @p index.
   void publishFrame(int index, const ros::Time& stamp, const FrameFaults& faults = FrameFaults())
   {
-    const Sequence& seq = sequence();
+    const SyntheticFrames& seq = sequence();
     const msd_vo::StereoCamera& camera = seq.options.camera;
     sensor_msgs::CameraInfo info;
     info.header.stamp = stamp;
@@ -221,11 +184,12 @@ protected:
     info.header.frame_id = "camera_left_optical";
     right_info.header.frame_id = "camera_right_optical";
 
-    auto left = toImage(seq.left[static_cast<std::size_t>(index)], stamp, "camera_left_optical");
+    const std::string mono8 = sensor_msgs::image_encodings::MONO8;
+    auto left = toImage(seq.left[static_cast<std::size_t>(index)], mono8, stamp, "camera_left_optical");
     cv::Mat right_image = seq.right[static_cast<std::size_t>(index)];
     if (faults.right_smaller)
       right_image = right_image(cv::Rect(0, 0, kWidth - 16, kHeight)).clone();
-    auto right = toImage(right_image, stamp, "camera_right_optical");
+    auto right = toImage(right_image, mono8, stamp, "camera_right_optical");
     if (!faults.left_encoding.empty())
     {
       cv::Mat as_float;
@@ -238,20 +202,6 @@ protected:
     right_pub_.publish(right);
     left_info_pub_.publish(info);
     right_info_pub_.publish(right_info);
-  }
-
-  static sensor_msgs::ImagePtr toImage(const cv::Mat& grey, const ros::Time& stamp, const std::string& frame)
-  {
-    auto msg = boost::make_shared<sensor_msgs::Image>();
-    msg->header.stamp = stamp;
-    msg->header.frame_id = frame;
-    msg->encoding = sensor_msgs::image_encodings::MONO8;
-    msg->width = static_cast<unsigned>(grey.cols);
-    msg->height = static_cast<unsigned>(grey.rows);
-    msg->step = static_cast<unsigned>(grey.cols);
-    const cv::Mat contiguous = grey.isContinuous() ? grey : grey.clone();
-    msg->data.assign(contiguous.datastart, contiguous.dataend);
-    return msg;
   }
 
   /// Index of the next frame: forward through the sequence, then backwards, and so on (smooth motion).
@@ -678,13 +628,5 @@ TEST_F(InterfaceTest, DynamicReconfigureKeepsTheYamlValuesAndApplies)
 
 int main(int argc, char** argv)
 {
-  testing::InitGoogleTest(&argc, argv);
-  ros::init(argc, argv, "interface_test");
-  ros::NodeHandle nh;
-  ros::AsyncSpinner spinner(2);
-  spinner.start();
-  const int result = RUN_ALL_TESTS();
-  spinner.stop();
-  ros::shutdown();
-  return result;
+  return msd_vo::test::runTestsWithSpinner(argc, argv, "interface_test");
 }

@@ -2,13 +2,19 @@
 // (forward, then backward, and so on: the motion stays smooth, the stamps keep increasing) is
 // published as fast as the node answers, with at most ~in_flight sets unanswered. The manager's
 // memory (VmRSS from /proc, pid from its XML-RPC getPid) is read after the warm-up and at the end;
-// the time per frame (~info total_ms, and total_ms + wrapper_ms) is compared between the first and
-// the last window.
+// the time per frame (~info) is compared between the first and the last window.
+//
+// The speed of this (virtual) machine itself changes by up to 1.9x for a minute or more (seen with
+// the same program and input, in uninstrumented OpenCV code too), so raw times of two windows
+// minutes apart do not tell whether the node slowed down. The yardstick is the node's own FAST
+// stage (detect_ms): it does the same work on the same images every loop and keeps no state
+// between frames, so its time follows only the machine. The slowdown is the growth of
+// (total_ms - detect_ms) / detect_ms per frame, for the core, and with wrapper_ms, for the node.
 //
 // Checks: every set is answered with odometry (nothing dropped), RSS growth from the warm-up to
-// the end below ~max_rss_growth_mb, median total_ms (and total_ms + wrapper_ms) of the last window
-// at most ~max_slowdown times that of the first, at least ~min_ok_fraction of the frames tracked,
-// the pose finite.
+// the end below ~max_rss_growth_mb, the median of those per-frame ratios in the last window at
+// most ~max_slowdown times that in the first, at least ~min_ok_fraction of the frames tracked,
+// the pose finite. The raw medians are printed too.
 //
 // Private parameters (set in the .test file):
 //   ~node (string, "/stereo_odometry"), ~stereo (string, "/stereo"),
@@ -26,23 +32,21 @@
 #include "msd_vo/OdometryInfo.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
 
+#include "rostest_support.h"
+
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
-#include <ros/master.h>
-#include <ros/network.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_ros/static_transform_broadcaster.h>
-#include <xmlrpcpp/XmlRpcClient.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
-#include <fstream>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -53,39 +57,11 @@ namespace
 constexpr double kFrameStep = 0.1;        // [s] between stamps
 constexpr double kAnswerDeadline = 30.0;  // [s] for the node to answer one set
 
-/// pid of a node from its XML-RPC server (the master's lookupNode, then getPid); -1 on failure.
-int pidOf(const std::string& node)
-{
-  XmlRpc::XmlRpcValue args, result, payload;
-  args[0] = ros::this_node::getName();
-  args[1] = node;
-  if (!ros::master::execute("lookupNode", args, result, payload, true))
-    return -1;
-  std::string host;
-  uint32_t port = 0;
-  if (!ros::network::splitURI(static_cast<std::string>(payload), host, port))
-    return -1;
-  XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
-  XmlRpc::XmlRpcValue request, response;
-  request[0] = ros::this_node::getName();
-  if (!client.execute("getPid", request, response) || response.getType() != XmlRpc::XmlRpcValue::TypeArray ||
-      response.size() < 3)
-    return -1;
-  return static_cast<int>(response[2]);
-}
-
-/// VmRSS of a process [kB]; -1 when it is gone.
-long rssKb(int pid)
-{
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line))
-  {
-    if (line.compare(0, 6, "VmRSS:") == 0)
-      return std::stol(line.substr(6));
-  }
-  return -1;
-}
+using msd_vo::test::makeCameraInfo;
+using msd_vo::test::pidOf;
+using msd_vo::test::procStatusKb;
+using msd_vo::test::SyntheticFrames;
+using msd_vo::test::toImage;
 
 double median(std::vector<double> values)
 {
@@ -95,39 +71,12 @@ double median(std::vector<double> values)
   return values[values.size() / 2];
 }
 
-sensor_msgs::ImagePtr toImage(const cv::Mat& grey, const std::string& frame)
-{
-  auto msg = boost::make_shared<sensor_msgs::Image>();
-  msg->header.frame_id = frame;
-  msg->encoding = sensor_msgs::image_encodings::MONO8;
-  msg->width = static_cast<unsigned>(grey.cols);
-  msg->height = static_cast<unsigned>(grey.rows);
-  msg->step = static_cast<unsigned>(grey.cols);
-  const cv::Mat contiguous = grey.isContinuous() ? grey : grey.clone();
-  msg->data.assign(contiguous.datastart, contiguous.dataend);
-  return msg;
-}
-
-sensor_msgs::CameraInfoPtr makeInfo(const msd_vo::StereoCamera& c, int width, int height, double tx,
-                                    const std::string& frame)
-{
-  auto info = boost::make_shared<sensor_msgs::CameraInfo>();
-  info->header.frame_id = frame;
-  info->width = static_cast<unsigned>(width);
-  info->height = static_cast<unsigned>(height);
-  info->distortion_model = "plumb_bob";
-  info->D.assign(5, 0.0);
-  info->K = { c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0 };
-  info->R = { 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };
-  info->P = { c.fx, 0.0, c.cx, tx, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
-  return info;
-}
-
 struct Answer
 {
   bool info = false;
   bool odometry = false;
   bool ok = false;
+  double detect_ms = 0.0;      // the core's FAST stage, the machine's yardstick [ms]
   double total_ms = 0.0;       // the core [ms]
   double node_ms = 0.0;        // the core and the wrapper (conversion, tf, publishing) [ms]
   double round_trip_ms = 0.0;  // publishing to ~info, in this process [ms]
@@ -163,25 +112,19 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
 
   // The looping sequence, one message per image, restamped before each publish (roscpp
   // serialises for another process inside publish(), so reusing a message is safe).
-  msd_vo::SyntheticSequenceOptions options;
-  options.width = width;
-  options.height = height;
-  options.frames = sequence_frames;
-  options.camera.cx -= 0.5 * (1241 - width);
-  options.camera.cy -= 0.5 * (376 - height);
-  const msd_vo::SyntheticTrajectory trajectory = msd_vo::makeSyntheticTrajectory(options);
-  const msd_vo::SyntheticWorld world = msd_vo::makeSyntheticWorld(options, trajectory);
+  const SyntheticFrames frames_rendered(width, height, sequence_frames);
+  const std::string mono8 = sensor_msgs::image_encodings::MONO8;
   std::vector<sensor_msgs::ImagePtr> left(sequence_frames), right(sequence_frames);
-  for (int i = 0; i < sequence_frames; ++i)
+  for (std::size_t i = 0; i < left.size(); ++i)
   {
-    cv::Mat l, r;
-    msd_vo::renderSyntheticFrame(world, options, trajectory, static_cast<std::size_t>(i), l, r);
-    left[static_cast<std::size_t>(i)] = toImage(l, "camera_left_optical");
-    right[static_cast<std::size_t>(i)] = toImage(r, "camera_right_optical");
+    left[i] = toImage(frames_rendered.left[i], mono8, ros::Time(), "camera_left_optical");
+    right[i] = toImage(frames_rendered.right[i], mono8, ros::Time(), "camera_right_optical");
   }
-  const msd_vo::StereoCamera& c = options.camera;
-  const sensor_msgs::CameraInfoPtr left_info = makeInfo(c, width, height, 0.0, "camera_left_optical");
-  const sensor_msgs::CameraInfoPtr right_info = makeInfo(c, width, height, -c.fx * c.baseline, "camera_right_optical");
+  const msd_vo::StereoCamera& c = frames_rendered.options.camera;
+  const sensor_msgs::CameraInfoPtr left_info =
+      makeCameraInfo(c, width, height, 0.0, ros::Time(), "camera_left_optical");
+  const sensor_msgs::CameraInfoPtr right_info =
+      makeCameraInfo(c, width, height, -c.fx * c.baseline, ros::Time(), "camera_right_optical");
 
   std::mutex mutex;
   std::condition_variable answered_cv;
@@ -208,6 +151,7 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
         Answer& a = answers[static_cast<std::size_t>(k)];
         a.info = true;
         a.ok = msg->ok;
+        a.detect_ms = msg->detect_ms;
         a.total_ms = msg->total_ms;
         a.node_ms = msg->total_ms + msg->wrapper_ms;
         a.round_trip_ms =
@@ -258,7 +202,7 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
           break;
       }
       if (k == warmup)
-        rss_warm = rssKb(pid);
+        rss_warm = procStatusKb(pid, "VmRSS");
       published[static_cast<std::size_t>(k)] = std::chrono::steady_clock::now();
     }
     const int phase = k % period;
@@ -277,35 +221,36 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
   }
   ros::WallDuration(0.5).sleep();  // the last odometry
   const double run_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_started).count();
-  const long rss_end = rssKb(pid);
+  const long rss_end = procStatusKb(pid, "VmRSS");
 
   std::lock_guard<std::mutex> lock(mutex);
   int with_odometry = 0, ok = 0;
-  std::vector<double> first_ms, last_ms, first_node, last_node, first_trip, last_trip;
+  // Per window: raw times, and the work beyond FAST in units of FAST (see the top of the file).
+  struct Window
+  {
+    std::vector<double> core_ms, node_ms, detect_ms, trip_ms, core_ratio, node_ratio;
+  };
+  Window first, last;
   for (int k = 0; k < frames; ++k)
   {
     const Answer& a = answers[static_cast<std::size_t>(k)];
     with_odometry += a.odometry;
     ok += a.ok;
-    if (!a.info)
+    if (!a.info || !(a.detect_ms > 0.0))
       continue;
-    if (k < window)
-    {
-      first_ms.push_back(a.total_ms);
-      first_node.push_back(a.node_ms);
-      first_trip.push_back(a.round_trip_ms);
-    }
-    else if (k >= frames - window)
-    {
-      last_ms.push_back(a.total_ms);
-      last_node.push_back(a.node_ms);
-      last_trip.push_back(a.round_trip_ms);
-    }
+    Window* w = k < window ? &first : (k >= frames - window ? &last : nullptr);
+    if (!w)
+      continue;
+    w->core_ms.push_back(a.total_ms);
+    w->node_ms.push_back(a.node_ms);
+    w->detect_ms.push_back(a.detect_ms);
+    w->trip_ms.push_back(a.round_trip_ms);
+    w->core_ratio.push_back((a.total_ms - a.detect_ms) / a.detect_ms);
+    w->node_ratio.push_back((a.node_ms - a.detect_ms) / a.detect_ms);
   }
-  const double first_median = median(first_ms);
-  const double last_median = median(last_ms);
-  const double first_node_median = median(first_node);
-  const double last_node_median = median(last_node);
+  const double machine = median(last.detect_ms) / median(first.detect_ms);
+  const double core_slowdown = median(last.core_ratio) / median(first.core_ratio);
+  const double node_slowdown = median(last.node_ratio) / median(first.node_ratio);
   std::printf("long run: %d sets of %dx%d in %.1f s (%.2f ms per set), %d answered, %d with odometry, %d ok "
               "(%.1f %%), %d unexpected ~info\n",
               frames, width, height, run_seconds, 1e3 * run_seconds / frames, answered, with_odometry, ok,
@@ -313,9 +258,14 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
   std::printf("manager %s (pid %d) VmRSS: %ld kB after %d sets, %ld kB at the end (%+.1f MB)\n", manager.c_str(), pid,
               rss_warm, warmup, rss_end, (rss_end - rss_warm) / 1024.0);
   std::printf("median per set, first %d -> last %d sets: core (total_ms) %.3f -> %.3f ms (x%.2f), core + wrapper "
-              "%.3f -> %.3f ms (x%.2f), round trip %.2f -> %.2f ms\n",
-              window, window, first_median, last_median, last_median / first_median, first_node_median,
-              last_node_median, last_node_median / first_node_median, median(first_trip), median(last_trip));
+              "%.3f -> %.3f ms (x%.2f), FAST (detect_ms) %.3f -> %.3f ms (x%.2f: the machine), round trip %.2f -> "
+              "%.2f ms\n",
+              window, window, median(first.core_ms), median(last.core_ms),
+              median(last.core_ms) / median(first.core_ms), median(first.node_ms), median(last.node_ms),
+              median(last.node_ms) / median(first.node_ms), median(first.detect_ms), median(last.detect_ms), machine,
+              median(first.trip_ms), median(last.trip_ms));
+  std::printf("slowdown in units of the node's own FAST stage: core x%.2f, core + wrapper x%.2f (bound x%.2f)\n",
+              core_slowdown, node_slowdown, max_slowdown);
 
   EXPECT_EQ(answered, frames) << "sets were dropped";
   EXPECT_EQ(with_odometry, frames) << "sets without odometry";
@@ -325,8 +275,9 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
   ASSERT_GT(rss_end, 0) << "the manager is gone";
   EXPECT_EQ(pidOf(manager), pid) << "the manager restarted";
   EXPECT_LT((rss_end - rss_warm) / 1024.0, max_rss_growth_mb) << "the manager's memory grew";
-  EXPECT_LE(last_median, max_slowdown * first_median) << "the core slowed down";
-  EXPECT_LE(last_node_median, max_slowdown * first_node_median) << "the node (core + wrapper) slowed down";
+  ASSERT_FALSE(first.core_ratio.empty() || last.core_ratio.empty()) << "no timing in the first or last window";
+  EXPECT_LE(core_slowdown, max_slowdown) << "the core slowed down (time beyond FAST, in units of FAST)";
+  EXPECT_LE(node_slowdown, max_slowdown) << "the node (core + wrapper) slowed down (in units of FAST)";
   const geometry_msgs::Point& p = last_odometry.pose.pose.position;
   EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
 }
@@ -335,13 +286,5 @@ TEST(LongRun, TwentyThousandFramesWithoutGrowthOrSlowdown)
 
 int main(int argc, char** argv)
 {
-  testing::InitGoogleTest(&argc, argv);
-  ros::init(argc, argv, "long_run_test");
-  ros::NodeHandle nh;
-  ros::AsyncSpinner spinner(2);
-  spinner.start();
-  const int result = RUN_ALL_TESTS();
-  spinner.stop();
-  ros::shutdown();
-  return result;
+  return msd_vo::test::runTestsWithSpinner(argc, argv, "long_run_test");
 }

@@ -24,11 +24,11 @@
 #include "msd_vo/OdometryInfo.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
 
+#include "rostest_support.h"
+
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
 #include <opencv2/imgproc.hpp>
-#include <ros/master.h>
-#include <ros/network.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -37,13 +37,11 @@
 #include <std_srvs/Empty.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/static_transform_broadcaster.h>
-#include <xmlrpcpp/XmlRpcClient.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -56,8 +54,15 @@ namespace
 {
 
 namespace enc = sensor_msgs::image_encodings;
+using msd_vo::test::kDeadline;  // for the node to answer a set on ~info
+using msd_vo::test::makeCameraInfo;
+using msd_vo::test::pidOf;
+using msd_vo::test::procStatusKb;
+using msd_vo::test::SyntheticFrames;
+using msd_vo::test::toEigen;
+using msd_vo::test::toImage;
+using msd_vo::test::waitFor;
 
-constexpr double kDeadline = 20.0;    // [s] for the node to answer a set on ~info
 constexpr double kLogDeadline = 8.0;  // [s] of bad sets until the throttled message shows (throttle: 5 s)
 constexpr double kSilence = 1.0;      // [s] to wait when nothing must come back
 constexpr double kFrameStep = 0.1;    // [s] between stamps (10 Hz, as the synthetic drive)
@@ -66,92 +71,16 @@ constexpr int kHeight = 200;
 constexpr int kFrames = 48;            // rendered; published forward, then backward, and so on
 constexpr int kMaxRecoveryFrames = 4;  // good sets after a fault until tracking must be ok again
 
-bool waitFor(const std::function<bool()>& done, double seconds = kDeadline)
-{
-  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
-  while (ros::ok() && ros::WallTime::now() < end)
-  {
-    if (done())
-      return true;
-    ros::WallDuration(0.005).sleep();
-  }
-  return done();
-}
-
-Eigen::Isometry3d toEigen(const geometry_msgs::Pose& pose)
-{
-  Eigen::Isometry3d T;
-  tf2::fromMsg(pose, T);
-  return T;
-}
-
 double angleOf(const Eigen::Isometry3d& T)
 {
   return Eigen::AngleAxisd(T.linear()).angle();
 }
 
-/// Renders the synthetic frames once for all tests.
-struct Sequence
+/// Rendered once for all tests.
+SyntheticFrames& sequence()
 {
-  msd_vo::SyntheticSequenceOptions options;
-  std::vector<cv::Mat> left;
-  std::vector<cv::Mat> right;
-  std::vector<Eigen::Isometry3d> ground_truth;  // left camera i in the frame of left camera 0
-
-  Sequence()
-  {
-    options.width = kWidth;
-    options.height = kHeight;
-    options.frames = kFrames;
-    options.camera.cx -= 0.5 * (1241 - kWidth);  // centred crop of the KITTI camera
-    options.camera.cy -= 0.5 * (376 - kHeight);
-    const msd_vo::SyntheticTrajectory trajectory = msd_vo::makeSyntheticTrajectory(options);
-    const msd_vo::SyntheticWorld world = msd_vo::makeSyntheticWorld(options, trajectory);
-    left.resize(kFrames);
-    right.resize(kFrames);
-    for (int i = 0; i < kFrames; ++i)
-      msd_vo::renderSyntheticFrame(world, options, trajectory, static_cast<std::size_t>(i), left[i], right[i]);
-    ground_truth = trajectory.groundTruth();
-  }
-};
-
-Sequence& sequence()
-{
-  static Sequence s;
+  static SyntheticFrames s(kWidth, kHeight, kFrames);
   return s;
-}
-
-sensor_msgs::ImagePtr toImage(const cv::Mat& image, const std::string& encoding, const ros::Time& stamp,
-                              const std::string& frame)
-{
-  auto msg = boost::make_shared<sensor_msgs::Image>();
-  msg->header.stamp = stamp;
-  msg->header.frame_id = frame;
-  msg->encoding = encoding;
-  msg->width = static_cast<unsigned>(image.cols);
-  msg->height = static_cast<unsigned>(image.rows);
-  msg->step = static_cast<unsigned>(image.cols * image.elemSize());
-  const cv::Mat contiguous = image.isContinuous() ? image : image.clone();
-  if (!contiguous.empty())
-    msg->data.assign(contiguous.datastart, contiguous.dataend);
-  return msg;
-}
-
-/// A complete camera_info of a rectified camera (K, R, P, D zero, plumb_bob); @p tx = P[3] [px * m].
-sensor_msgs::CameraInfoPtr makeInfo(const msd_vo::StereoCamera& c, int width, int height, double tx,
-                                    const ros::Time& stamp, const std::string& frame)
-{
-  auto info = boost::make_shared<sensor_msgs::CameraInfo>();
-  info->header.stamp = stamp;
-  info->header.frame_id = frame;
-  info->width = static_cast<unsigned>(width);
-  info->height = static_cast<unsigned>(height);
-  info->distortion_model = "plumb_bob";
-  info->D.assign(5, 0.0);
-  info->K = { c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0 };
-  info->R = { 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };
-  info->P = { c.fx, 0.0, c.cx, tx, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
-  return info;
 }
 
 /// One stereo set as it goes on the wire; a null pointer is not published.
@@ -173,40 +102,6 @@ struct StereoSet
 };
 
 using Spoil = std::function<void(StereoSet&)>;
-
-/// The name and pid of a node from its XML-RPC server (the master's lookupNode, then getPid).
-int pidOf(const std::string& node)
-{
-  XmlRpc::XmlRpcValue args, result, payload;
-  args[0] = ros::this_node::getName();
-  args[1] = node;
-  if (!ros::master::execute("lookupNode", args, result, payload, true))
-    return -1;
-  std::string host;
-  uint32_t port = 0;
-  if (!ros::network::splitURI(static_cast<std::string>(payload), host, port))
-    return -1;
-  XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
-  XmlRpc::XmlRpcValue request, response;
-  request[0] = ros::this_node::getName();
-  if (!client.execute("getPid", request, response) || response.getType() != XmlRpc::XmlRpcValue::TypeArray ||
-      response.size() < 3)
-    return -1;
-  return static_cast<int>(response[2]);
-}
-
-/// A field of /proc/PID/status in kB (VmRSS, VmHWM, ...); -1 when the process is gone.
-long procStatusKb(int pid, const std::string& field)
-{
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line))
-  {
-    if (line.compare(0, field.size() + 1, field + ":") == 0)
-      return std::stol(line.substr(field.size() + 1));
-  }
-  return -1;
-}
 
 class RobustnessTest : public testing::Test
 {
@@ -292,13 +187,13 @@ protected:
   /// Sequence frame @p index at @p stamp, as a well-behaved driver publishes it.
   static StereoSet goodSet(int index, const ros::Time& stamp)
   {
-    const Sequence& seq = sequence();
+    const SyntheticFrames& seq = sequence();
     const msd_vo::StereoCamera& c = seq.options.camera;
     StereoSet set;
     set.left = toImage(seq.left[static_cast<std::size_t>(index)], enc::MONO8, stamp, "camera_left_optical");
     set.right = toImage(seq.right[static_cast<std::size_t>(index)], enc::MONO8, stamp, "camera_right_optical");
-    set.left_info = makeInfo(c, kWidth, kHeight, 0.0, stamp, "camera_left_optical");
-    set.right_info = makeInfo(c, kWidth, kHeight, -c.fx * c.baseline, stamp, "camera_right_optical");
+    set.left_info = makeCameraInfo(c, kWidth, kHeight, 0.0, stamp, "camera_left_optical");
+    set.right_info = makeCameraInfo(c, kWidth, kHeight, -c.fx * c.baseline, stamp, "camera_right_optical");
     return set;
   }
 
@@ -640,7 +535,7 @@ TEST_F(RobustnessTest, ImageSizeMismatchIsRejected)
 {
   expectRejected(
       [](StereoSet& s) {
-        const Sequence& seq = sequence();
+        const SyntheticFrames& seq = sequence();
         s.right = toImage(seq.right[0](cv::Rect(0, 0, kWidth - 16, kHeight)).clone(), enc::MONO8, s.right->header.stamp,
                           s.right->header.frame_id);
       },
@@ -916,7 +811,7 @@ TEST_F(RobustnessTest, GapOfSecondsKeepsThePoseSane)
   nav_msgs::Odometry after;
   ASSERT_TRUE(waitForOdometry(t, after)) << "no odometry after a gap of 5 s";
   const msd_vo::OdometryInfo info = infosAt(t).front();
-  const Sequence& seq = sequence();
+  const SyntheticFrames& seq = sequence();
   const Eigen::Isometry3d truth = seq.ground_truth[static_cast<std::size_t>(index_before)].inverse() *
                                   seq.ground_truth[static_cast<std::size_t>(last_index_)];
   const Eigen::Isometry3d estimated = toEigen(before.pose.pose).inverse() * toEigen(after.pose.pose);
@@ -1011,7 +906,7 @@ TEST_F(RobustnessTest, BurstFasterThanProcessingKeepsMemoryBounded)
     return info_.size();
   }();
   const ros::WallTime started = ros::WallTime::now();
-  const Sequence& seq = sequence();
+  const SyntheticFrames& seq = sequence();
   for (int i = 0; i < burst_frames_; ++i)
   {
     stamp_ += ros::Duration(kFrameStep);
@@ -1019,8 +914,8 @@ TEST_F(RobustnessTest, BurstFasterThanProcessingKeepsMemoryBounded)
     StereoSet set = goodSet(last_index_, stamp_);
     set.setImages(upscaled(seq.left[static_cast<std::size_t>(last_index_)], size),
                   upscaled(seq.right[static_cast<std::size_t>(last_index_)], size));
-    set.left_info = makeInfo(c, size.width, size.height, 0.0, stamp_, "camera_left_optical");
-    set.right_info = makeInfo(c, size.width, size.height, -c.fx * c.baseline, stamp_, "camera_right_optical");
+    set.left_info = makeCameraInfo(c, size.width, size.height, 0.0, stamp_, "camera_left_optical");
+    set.right_info = makeCameraInfo(c, size.width, size.height, -c.fx * c.baseline, stamp_, "camera_right_optical");
     publish(set);
   }
   const double publish_seconds = (ros::WallTime::now() - started).toSec();
@@ -1073,7 +968,7 @@ TEST_F(RobustnessTest, TextureLossFollowsTheExtrapolationAndResumes)
     })
                                 : Spoil()));
   }
-  const Sequence& seq = sequence();
+  const SyntheticFrames& seq = sequence();
   std::vector<Eigen::Isometry3d> pose(stamps.size());
   std::vector<msd_vo::OdometryInfo> info(stamps.size());
   std::vector<nav_msgs::Odometry> odometry(stamps.size());
@@ -1151,12 +1046,12 @@ TEST_F(RobustnessTest, VeryLargeFramesDoNotCrash)
     return out(cv::Rect(0, 0, size.width, size.height)).clone();
   };
   const Spoil to4k = [&](StereoSet& s) {
-    const Sequence& seq = sequence();
+    const SyntheticFrames& seq = sequence();
     s.setImages(tiled(seq.left[static_cast<std::size_t>(last_index_)]),
                 tiled(seq.right[static_cast<std::size_t>(last_index_)]));
-    s.left_info = makeInfo(c, size.width, size.height, 0.0, s.left->header.stamp, "camera_left_optical");
+    s.left_info = makeCameraInfo(c, size.width, size.height, 0.0, s.left->header.stamp, "camera_left_optical");
     s.right_info =
-        makeInfo(c, size.width, size.height, -c.fx * c.baseline, s.left->header.stamp, "camera_right_optical");
+        makeCameraInfo(c, size.width, size.height, -c.fx * c.baseline, s.left->header.stamp, "camera_right_optical");
   };
   for (int i = 0; i < 2; ++i)
   {
@@ -1185,13 +1080,5 @@ TEST_F(RobustnessTest, ManagerSurvivedEverything)
 
 int main(int argc, char** argv)
 {
-  testing::InitGoogleTest(&argc, argv);
-  ros::init(argc, argv, "robustness_test");
-  ros::NodeHandle nh;
-  ros::AsyncSpinner spinner(2);
-  spinner.start();
-  const int result = RUN_ALL_TESTS();
-  spinner.stop();
-  ros::shutdown();
-  return result;
+  return msd_vo::test::runTestsWithSpinner(argc, argv, "robustness_test");
 }

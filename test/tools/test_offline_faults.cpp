@@ -1,8 +1,8 @@
 // Offline faults (issue 6), through the programs as a user runs them: frames missing from a KITTI
 // folder or unreadable in the middle of a run, malformed calib.txt / times.txt / poses.txt,
 // unwritable outputs, every invalid parameter given with --set, and Ctrl-C (SIGINT) or SIGTERM
-// while kitti_odometry or make_synthetic_sequence runs: either a complete output or none, never a
-// truncated file, and exit status 128 + the signal (130, 143).
+// while kitti_odometry, make_synthetic_sequence, kitti_to_bag or evaluate_odometry runs: either a
+// complete output or none, never a truncated file, and exit status 128 + the signal (130, 143).
 
 #include "msd_vo/core/parameters.h"
 
@@ -13,11 +13,13 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -32,6 +34,9 @@
 #endif
 #ifndef MSD_VO_MAKE_SYNTHETIC_SEQUENCE
 #error "MSD_VO_MAKE_SYNTHETIC_SEQUENCE must give the path of make_synthetic_sequence (see CMakeLists.txt)"
+#endif
+#if !defined(MSD_VO_EVALUATE_ODOMETRY) || !defined(MSD_VO_KITTI_TO_BAG)
+#error "MSD_VO_EVALUATE_ODOMETRY and MSD_VO_KITTI_TO_BAG must give the paths of those programs (see CMakeLists.txt)"
 #endif
 
 extern char** environ;
@@ -342,34 +347,56 @@ TEST_F(OfflineFaults, InvalidParametersExitTwoNamingThem)
 // ---------------------------------------------------------------------------------------------
 // Ctrl-C
 
+/// What became of a program that got a signal in the middle of its run.
+struct Interrupted
+{
+  int code = 0;          ///< exit code, -signal when the signal killed it
+  std::string err;       ///< its stderr
+  double seconds = 0.0;  ///< from the start to its end [s]
+};
+
+/// Starts @p program, sends it @p signal_number after @p delay_ms and waits for it.
+Interrupted interrupt(const std::string& program, const std::vector<std::string>& arguments, const std::string& work,
+                      int delay_ms, int signal_number)
+{
+  Interrupted result;
+  const auto started = std::chrono::steady_clock::now();
+  const Child child = start(program, arguments, work);
+  if (child.pid <= 0)
+  {
+    ADD_FAILURE() << "could not start " << program;
+    result.code = -1000;
+    return result;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  ::kill(child.pid, signal_number);
+  result.code = wait(child);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result.err = readText(child.err);
+  return result;
+}
+
 /// Starts kitti_odometry on a long sequence, sends @p signal_number after about a second.
 void interruptOdometry(const std::string& sequence_folder, const std::string& work, int signal_number)
 {
-  const std::string poses = work + "/poses.txt";
-  const std::string stats = work + "/stats.csv";
-  const auto started = std::chrono::steady_clock::now();
-  const Child child = start(MSD_VO_KITTI_ODOMETRY, { sequence_folder, "--output", poses, "--stats", stats }, work);
-  ASSERT_GT(child.pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  ::kill(child.pid, signal_number);
-  const int code = wait(child);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const std::string err = readText(child.err);
+  const std::vector<std::string> arguments = { sequence_folder, "--output", work + "/poses.txt", "--stats",
+                                               work + "/stats.csv" };
+  const Interrupted run = interrupt(MSD_VO_KITTI_ODOMETRY, arguments, work, 1000, signal_number);
   const std::vector<std::string> outputs = outputsIn(work);
-  if (code == 0)
+  if (run.code == 0)
   {
     // Finished before the signal: then the outputs must be complete.
-    ADD_FAILURE() << "finished within " << seconds << " s, before the signal: make the sequence longer";
+    ADD_FAILURE() << "finished within " << run.seconds << " s, before the signal: make the sequence longer";
     EXPECT_EQ(outputs, (std::vector<std::string>{ "long", "poses.txt", "stats.csv" }));
     return;
   }
-  EXPECT_EQ(code, 128 + signal_number) << err;
-  EXPECT_CONTAINS(err, "error: interrupted by " + std::string(signal_number == SIGINT ? "SIGINT" : "SIGTERM"));
-  EXPECT_CONTAINS(err, "nothing written");
+  EXPECT_EQ(run.code, 128 + signal_number) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted by " + std::string(signal_number == SIGINT ? "SIGINT" : "SIGTERM"));
+  EXPECT_CONTAINS(run.err, "nothing written");
   EXPECT_EQ(outputs, std::vector<std::string>{ "long" }) << "no poses, no stats, no temporary file";
-  EXPECT_LT(seconds, 3.0) << "the program must stop promptly";
+  EXPECT_LT(run.seconds, 3.0) << "the program must stop promptly";
   // The run was really under way (stderr shows the frames done).
-  EXPECT_CONTAINS(err, "frame ");
+  EXPECT_CONTAINS(run.err, "frame ");
 }
 
 TEST_F(OfflineFaults, CtrlCDuringKittiOdometryLeavesNoOutput)
@@ -387,16 +414,12 @@ TEST_F(OfflineFaults, CtrlCDuringMakeSyntheticSequenceLeavesNoReadableSequence)
   // Over an existing complete sequence (--force): its old calib.txt / times.txt must not survive
   // next to a mix of old and new images.
   const std::string folder = copy();
-  const Child child = start(MSD_VO_MAKE_SYNTHETIC_SEQUENCE,
-                            { folder, "--force", "--frames", "2000", "--width", "480", "--height", "160", "--seed", "7" },
-                            work_);
-  ASSERT_GT(child.pid, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  ::kill(child.pid, SIGINT);
-  const int code = wait(child);
-  const std::string err = readText(child.err);
-  EXPECT_EQ(code, 130) << err;
-  EXPECT_CONTAINS(err, "error: interrupted by SIGINT");
+  const Interrupted run =
+      interrupt(MSD_VO_MAKE_SYNTHETIC_SEQUENCE,
+                { folder, "--force", "--frames", "2000", "--width", "480", "--height", "160", "--seed", "7" }, work_,
+                1500, SIGINT);
+  EXPECT_EQ(run.code, 130) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted by SIGINT");
   EXPECT_FALSE(fs::exists(folder + "/calib.txt"));
   EXPECT_FALSE(fs::exists(folder + "/times.txt"));
   EXPECT_FALSE(fs::exists(folder + "/poses.txt"));
@@ -406,6 +429,57 @@ TEST_F(OfflineFaults, CtrlCDuringMakeSyntheticSequenceLeavesNoReadableSequence)
   std::string odometry_err;
   EXPECT_EQ(odometry(folder, &odometry_err), 1);
   EXPECT_CONTAINS(odometry_err, "calib.txt");
+}
+
+TEST_F(OfflineFaults, CtrlCDuringKittiToBagLeavesNoBag)
+{
+  // bz2 makes the bag slow enough to interrupt (2000 frames take about 25 s).
+  const std::string bag = work_ + "/long.bag";
+  const Interrupted run =
+      interrupt(MSD_VO_KITTI_TO_BAG, { longSequence(2000), bag, "--compression", "bz2" }, work_, 1000, SIGINT);
+  ASSERT_NE(run.code, 0) << "exit 0 after " << run.seconds
+                         << " s: the signal (after 1 s) was ignored, or the run was shorter";
+  EXPECT_EQ(run.code, 130) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted at frame ");
+  EXPECT_CONTAINS(run.err, bag + " not written");
+  EXPECT_EQ(outputsIn(work_), std::vector<std::string>{ "long" }) << "no bag, no temporary bag";
+  EXPECT_LT(run.seconds, 3.0) << "the program must stop promptly";
+}
+
+TEST_F(OfflineFaults, SigtermDuringEvaluateOdometryWritesNoPlot)
+{
+  // evaluate_odometry needs well under a second for any real trajectory, too short to hit with a
+  // timed signal; so it reads its ground truth from a pipe, and the signal comes while it waits for
+  // the second half of the file: mid-run for certain, then it gets the rest and evaluates.
+  std::ostringstream first_half, second_half, estimate;
+  const int poses = 400;
+  for (int i = 0; i < poses; ++i)
+  {
+    const std::string pose = "1 0 0 0 0 1 0 0 0 0 1 " + std::to_string(0.5 * i) + "\n";
+    (i < poses / 2 ? first_half : second_half) << pose;
+    estimate << "1 0 0 0 0 1 0 0 0 0 1 " << 0.505 * i << "\n";
+  }
+  const std::string ground_truth = work_ + "/gt.fifo";
+  ASSERT_EQ(::mkfifo(ground_truth.c_str(), 0600), 0);
+  writeText(work_ + "/est.txt", estimate.str());
+  const Child child =
+      start(MSD_VO_EVALUATE_ODOMETRY, { ground_truth, work_ + "/est.txt", "--plot", work_ + "/plot.png" }, work_);
+  ASSERT_GT(child.pid, 0);
+  {
+    // Opening blocks until the program opens the pipe to read (its handlers are installed by then).
+    std::ofstream pipe(ground_truth, std::ios::binary);
+    pipe << first_half.str() << std::flush;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ::kill(child.pid, SIGTERM);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    pipe << second_half.str() << std::flush;
+  }
+  const int code = wait(child);
+  const std::string err = readText(child.err);
+  EXPECT_EQ(code, 143) << err;
+  EXPECT_CONTAINS(err, "error: interrupted by SIGTERM: nothing written");
+  EXPECT_EQ(readText(child.out), "") << "no report on an interrupted run";
+  EXPECT_EQ(outputsIn(work_), (std::vector<std::string>{ "est.txt", "gt.fifo" })) << "no plot, no temporary plot";
 }
 
 }  // namespace

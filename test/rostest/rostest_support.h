@@ -1,0 +1,168 @@
+// What the rostest programs (interface_test, robustness_test, long_run_test) share: the rendered
+// synthetic frames, stereo messages as a camera driver publishes them, the pid and memory of the
+// node under test, and a main() that spins while the tests run.
+
+#ifndef MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
+#define MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
+
+#include "msd_vo/dataset/synthetic_sequence.h"
+
+#include <geometry_msgs/Pose.h>
+#include <gtest/gtest.h>
+#include <ros/master.h>
+#include <ros/network.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <xmlrpcpp/XmlRpcClient.h>
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace msd_vo
+{
+namespace test
+{
+
+constexpr double kDeadline = 20.0;  // [s] for anything the node under test should do
+
+/// Waits (wall time) until @p done() holds or @p seconds pass; returns done().
+inline bool waitFor(const std::function<bool()>& done, double seconds = kDeadline)
+{
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
+  while (ros::ok() && ros::WallTime::now() < end)
+  {
+    if (done())
+      return true;
+    ros::WallDuration(0.005).sleep();
+  }
+  return done();
+}
+
+inline Eigen::Isometry3d toEigen(const geometry_msgs::Pose& pose)
+{
+  Eigen::Isometry3d T;
+  tf2::fromMsg(pose, T);
+  return T;
+}
+
+/// The default synthetic drive rendered in memory, @p width x @p height cut from the middle of the
+/// KITTI-like camera, @p frames frames.
+struct SyntheticFrames
+{
+  SyntheticSequenceOptions options;
+  std::vector<cv::Mat> left;
+  std::vector<cv::Mat> right;
+  std::vector<Eigen::Isometry3d> ground_truth;  // left camera i in the frame of left camera 0
+
+  SyntheticFrames(int width, int height, int frames)
+  {
+    options.width = width;
+    options.height = height;
+    options.frames = frames;
+    options.camera.cx -= 0.5 * (1241 - width);
+    options.camera.cy -= 0.5 * (376 - height);
+    const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
+    const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
+    left.resize(static_cast<std::size_t>(frames));
+    right.resize(static_cast<std::size_t>(frames));
+    for (std::size_t i = 0; i < left.size(); ++i)
+      renderSyntheticFrame(world, options, trajectory, i, left[i], right[i]);
+    ground_truth = trajectory.groundTruth();
+  }
+};
+
+/// @p image as a sensor_msgs/Image of @p encoding (the data as it is, rows packed).
+inline sensor_msgs::ImagePtr toImage(const cv::Mat& image, const std::string& encoding, const ros::Time& stamp,
+                                     const std::string& frame)
+{
+  auto msg = boost::make_shared<sensor_msgs::Image>();
+  msg->header.stamp = stamp;
+  msg->header.frame_id = frame;
+  msg->encoding = encoding;
+  msg->width = static_cast<unsigned>(image.cols);
+  msg->height = static_cast<unsigned>(image.rows);
+  msg->step = static_cast<unsigned>(image.cols * image.elemSize());
+  const cv::Mat contiguous = image.isContinuous() ? image : image.clone();
+  if (!contiguous.empty())
+    msg->data.assign(contiguous.datastart, contiguous.dataend);
+  return msg;
+}
+
+/// A complete camera_info of a rectified camera (K, R, P, D zero, plumb_bob); @p tx = P[3] [px * m].
+inline sensor_msgs::CameraInfoPtr makeCameraInfo(const StereoCamera& c, int width, int height, double tx,
+                                                 const ros::Time& stamp, const std::string& frame)
+{
+  auto info = boost::make_shared<sensor_msgs::CameraInfo>();
+  info->header.stamp = stamp;
+  info->header.frame_id = frame;
+  info->width = static_cast<unsigned>(width);
+  info->height = static_cast<unsigned>(height);
+  info->distortion_model = "plumb_bob";
+  info->D.assign(5, 0.0);
+  info->K = { c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0 };
+  info->R = { 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };
+  info->P = { c.fx, 0.0, c.cx, tx, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
+  return info;
+}
+
+/// The pid of @p node from its XML-RPC server (the master's lookupNode, then getPid); -1 on failure.
+inline int pidOf(const std::string& node)
+{
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  args[1] = node;
+  if (!ros::master::execute("lookupNode", args, result, payload, true))
+    return -1;
+  std::string host;
+  uint32_t port = 0;
+  if (!ros::network::splitURI(static_cast<std::string>(payload), host, port))
+    return -1;
+  XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
+  XmlRpc::XmlRpcValue request, response;
+  request[0] = ros::this_node::getName();
+  if (!client.execute("getPid", request, response) || response.getType() != XmlRpc::XmlRpcValue::TypeArray ||
+      response.size() < 3)
+    return -1;
+  return static_cast<int>(response[2]);
+}
+
+/// A field of /proc/PID/status in kB (VmRSS, VmHWM, ...); -1 when the process is gone.
+inline long procStatusKb(int pid, const std::string& field)
+{
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line))
+  {
+    if (line.compare(0, field.size() + 1, field + ":") == 0)
+      return std::stol(line.substr(field.size() + 1));
+  }
+  return -1;
+}
+
+/// The body of a rostest program's main(): the tests run while two threads serve the callbacks.
+inline int runTestsWithSpinner(int argc, char** argv, const std::string& node_name)
+{
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, node_name);
+  ros::NodeHandle nh;
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int result = RUN_ALL_TESTS();
+  spinner.stop();
+  ros::shutdown();
+  return result;
+}
+
+}  // namespace test
+}  // namespace msd_vo
+
+#endif  // MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
