@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -465,15 +466,34 @@ TEST_F(OfflineFaults, SigtermDuringEvaluateOdometryWritesNoPlot)
   const Child child =
       start(MSD_VO_EVALUATE_ODOMETRY, { ground_truth, work_ + "/est.txt", "--plot", work_ + "/plot.png" }, work_);
   ASSERT_GT(child.pid, 0);
+  // The pipe is opened without blocking (ENXIO until the program opens it to read; its signal
+  // handlers are installed by then), so that a program that never opens it fails the test instead
+  // of hanging it; SIGPIPE is ignored, so that a program that died fails a write instead.
+  int fd = -1;
+  const auto open_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (fd < 0 && std::chrono::steady_clock::now() < open_deadline)
   {
-    // Opening blocks until the program opens the pipe to read (its handlers are installed by then).
-    std::ofstream pipe(ground_truth, std::ios::binary);
-    pipe << first_half.str() << std::flush;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    ::kill(child.pid, SIGTERM);
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    pipe << second_half.str() << std::flush;
+    fd = ::open(ground_truth.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd < 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  if (fd < 0)
+  {
+    ::kill(child.pid, SIGKILL);
+    wait(child);
+    FAIL() << "evaluate_odometry did not open " << ground_truth << " within 10 s: " << readText(child.err);
+  }
+  const auto previous_sigpipe = std::signal(SIGPIPE, SIG_IGN);
+  const auto send = [fd](const std::string& text) {
+    return ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  };
+  EXPECT_TRUE(send(first_half.str()));  // 6 kB: fits in the pipe's buffer
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ::kill(child.pid, SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_TRUE(send(second_half.str())) << "the program is gone before the end of its input";
+  ::close(fd);
+  std::signal(SIGPIPE, previous_sigpipe);
   const int code = wait(child);
   const std::string err = readText(child.err);
   EXPECT_EQ(code, 143) << err;
