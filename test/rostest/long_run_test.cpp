@@ -4,11 +4,11 @@
 // memory (VmRSS from /proc, pid from its XML-RPC getPid) is read after the warm-up and at the end;
 // the time per frame (~info) is compared between the first and the last window.
 //
-// The speed of this (virtual) machine itself changes by up to 1.9x for a minute or more (seen with
-// the same program and input, in uninstrumented OpenCV code too), so raw times of two windows
-// minutes apart do not tell whether the node slowed down. The yardstick is the node's own FAST
-// stage (detect_ms): it does the same work on the same images every loop and keeps no state
-// between frames, so its time follows only the machine. The slowdown is the growth of
+// The speed of this (virtual) machine itself changes by up to 1.9x for half a minute or more
+// (seen with the same program and input, in uninstrumented OpenCV code too), so raw times of two
+// windows minutes apart do not tell whether the node slowed down. The yardstick is the node's own
+// FAST stage (detect_ms): it does the same work on the same images every loop and keeps no state
+// between frames, so its time follows the machine's speed. The slowdown is the growth of
 // (total_ms - detect_ms) / detect_ms per frame, for the core, and with wrapper_ms, for the node.
 //
 // Checks: every set is answered with odometry (nothing dropped), RSS growth from the warm-up to
