@@ -12,6 +12,7 @@
 #include "msd_vo/dataset/yaml_config.h"
 
 #include "invalid_parameters.h"
+#include "pose_comparison.h"
 #include "synthetic_drive.h"
 
 #include <gtest/gtest.h>
@@ -19,7 +20,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -35,7 +35,6 @@ namespace msd_vo
 namespace
 {
 
-constexpr double kPi = 3.14159265358979323846;
 const double kFailureVariance = OdometryParams().failure_variance;
 
 /// 40 frames (see SyntheticDrive).
@@ -62,21 +61,6 @@ const std::vector<FrameResult>& referenceRun()
 void feed(StereoOdometry& odometry, int first, int last, std::vector<FrameResult>* results = nullptr)
 {
   drive().feed(odometry, first, last, results);
-}
-
-double translationDistance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return (a.translation() - b.translation()).norm();
-}
-
-double rotationDistanceDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180.0 / kPi;
-}
-
-bool bitwiseEqual(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return std::memcmp(a.matrix().data(), b.matrix().data(), sizeof(double) * 16) == 0;
 }
 
 /// No NaN or infinity anywhere a user reads a number, and a proper rotation.
@@ -312,18 +296,26 @@ TEST(Robustness, OneCameraBlackFailsAndRecovers)
 // ---------------------------------------------------------------------------------------------
 // Texture loss: a stretch of black frames in the middle of the drive
 
+/// The whole drive through a new odometry, frames [first_black, first_black + black_frames) black.
+std::vector<FrameResult> runWithBlackFrames(int first_black, int black_frames)
+{
+  const Drive& d = drive();
+  StereoOdometry odometry(d.options.camera, StereoOdometryParams());
+  std::vector<FrameResult> results;
+  feed(odometry, 0, first_black, &results);
+  const cv::Mat black(d.left[0].size(), CV_8UC1, cv::Scalar(0));
+  for (int i = first_black; i < first_black + black_frames; ++i)
+    results.push_back(odometry.process(black, black, d.stamp(i)));
+  feed(odometry, first_black + black_frames, d.options.frames, &results);
+  return results;
+}
+
 TEST(Robustness, TextureLossFlagsLostTrackingDoesNotJumpAndResumes)
 {
   const Drive& d = drive();
   constexpr int kFirstBlack = 15;
   constexpr int kBlackFrames = 5;  // 0.5 s
-  StereoOdometry odometry(d.options.camera, StereoOdometryParams());
-  std::vector<FrameResult> results;
-  feed(odometry, 0, kFirstBlack, &results);
-  const cv::Mat black(d.left[0].size(), CV_8UC1, cv::Scalar(0));
-  for (int i = kFirstBlack; i < kFirstBlack + kBlackFrames; ++i)
-    results.push_back(odometry.process(black, black, d.stamp(i)));
-  feed(odometry, kFirstBlack + kBlackFrames, d.options.frames, &results);
+  const std::vector<FrameResult> results = runWithBlackFrames(kFirstBlack, kBlackFrames);
 
   const FrameResult& last_good = results[kFirstBlack - 1];
   ASSERT_EQ(last_good.status, TrackingStatus::Ok);
@@ -381,13 +373,7 @@ TEST(Robustness, LongTextureLossRestartsFromTheFirstGoodFrame)
   const Drive& d = drive();
   constexpr int kFirstBlack = 10;
   constexpr int kBlackFrames = 20;
-  StereoOdometry odometry(d.options.camera, StereoOdometryParams());
-  std::vector<FrameResult> results;
-  feed(odometry, 0, kFirstBlack, &results);
-  const cv::Mat black(d.left[0].size(), CV_8UC1, cv::Scalar(0));
-  for (int i = kFirstBlack; i < kFirstBlack + kBlackFrames; ++i)
-    results.push_back(odometry.process(black, black, d.stamp(i)));
-  feed(odometry, kFirstBlack + kBlackFrames, d.options.frames, &results);
+  const std::vector<FrameResult> results = runWithBlackFrames(kFirstBlack, kBlackFrames);
 
   const FrameResult& last_good = results[kFirstBlack - 1];
   for (int i = kFirstBlack; i < kFirstBlack + kBlackFrames; ++i)

@@ -7,6 +7,7 @@
 #include "msd_vo/dataset/synthetic_sequence.h"
 #include "msd_vo/eval/kitti_metric.h"
 
+#include "pose_comparison.h"
 #include "synthetic_drive.h"
 
 #include <gtest/gtest.h>
@@ -14,7 +15,6 @@
 #include <Eigen/Cholesky>
 
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <limits>
 #include <stdexcept>
@@ -24,9 +24,6 @@ namespace msd_vo
 {
 namespace
 {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToDeg = 180.0 / kPi;
 
 /// The synthetic drive, rendered once for all tests: 50 frames (46 m, see SyntheticDrive), plus
 /// ideal views of frame 0. Rendering takes a few seconds; the odometry about 5 ms a frame.
@@ -70,26 +67,6 @@ const std::vector<FrameResult>& referenceRun()
 void feed(StereoOdometry& odometry, int first, int last, std::vector<FrameResult>* results = nullptr)
 {
   drive().feed(odometry, first, last, results);
-}
-
-double translationDistance(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return (a.translation() - b.translation()).norm();
-}
-
-double rotationDistanceDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * kRadToDeg;
-}
-
-bool bitwiseEqual(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
-{
-  return std::memcmp(a.matrix().data(), b.matrix().data(), sizeof(double) * 16) == 0;
-}
-
-bool bitwiseEqual(const Covariance6d& a, const Covariance6d& b)
-{
-  return std::memcmp(a.data(), b.data(), sizeof(double) * 36) == 0;
 }
 
 /// Finite, symmetric (to rounding) and positive definite.
