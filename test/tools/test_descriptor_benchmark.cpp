@@ -3,16 +3,13 @@
 // writes, and its exit codes and messages on bad arguments, a bad folder, a folder without ground
 // truth and an output folder it cannot write to.
 
+#include "program_test.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -23,9 +20,6 @@
 #ifndef MSD_VO_DESCRIPTOR_BENCHMARK
 #error "MSD_VO_DESCRIPTOR_BENCHMARK must give the path of the descriptor_benchmark program (see CMakeLists.txt)"
 #endif
-#ifndef MSD_VO_MAKE_SYNTHETIC_SEQUENCE
-#error "MSD_VO_MAKE_SYNTHETIC_SEQUENCE must give the path of make_synthetic_sequence (see CMakeLists.txt)"
-#endif
 
 namespace fs = std::filesystem;
 
@@ -34,30 +28,10 @@ namespace
 
 constexpr int kFrames = 8;
 
-struct ProgramRun
-{
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string readText(const std::string& path)
-{
-  std::ifstream file(path, std::ios::binary);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-std::vector<std::string> lines(const std::string& text)
-{
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line))
-    out.push_back(line);
-  return out;
-}
+using msd_vo::test::lines;
+using msd_vo::test::ProgramRun;
+using msd_vo::test::quoted;
+using msd_vo::test::readText;
 
 std::vector<std::string> split(const std::string& line, char separator)
 {
@@ -89,67 +63,19 @@ std::vector<std::map<std::string, std::string>> readCsv(const std::string& path)
   return rows;
 }
 
-std::string quoted(const std::string& s)
-{
-  std::string out = "'";
-  for (char c : s)
-    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-class DescriptorBenchmarkProgram : public ::testing::Test
+class DescriptorBenchmarkProgram : public msd_vo::test::SyntheticSequenceTest
 {
 protected:
   static void SetUpTestSuite()
   {
-    static std::atomic<int> counter{ 0 };
-    root_ = new std::string((fs::temp_directory_path() / ("msd_vo_descriptor_benchmark_test_" +
-                                                          std::to_string(::getpid()) + "_" +
-                                                          std::to_string(counter++)))
-                                .string());
-    fs::remove_all(*root_);
-    fs::create_directories(*root_);
-    const std::string command = std::string(MSD_VO_MAKE_SYNTHETIC_SEQUENCE) + " " + quoted(sequence()) +
-                                " --frames " + std::to_string(kFrames) + " --width 480 --height 200 --quiet > " +
-                                quoted(*root_ + "/make.log") + " 2>&1";
-    sequence_status_ = std::system(command.c_str());
+    writeSequence("msd_vo_descriptor_benchmark_test", kFrames, 480, 200);
   }
 
-  static void TearDownTestSuite()
-  {
-    std::error_code ignored;
-    fs::remove_all(*root_, ignored);
-    delete root_;
-    root_ = nullptr;
-  }
-
-  void SetUp() override
-  {
-    ASSERT_TRUE(WIFEXITED(sequence_status_) && WEXITSTATUS(sequence_status_) == 0)
-        << "make_synthetic_sequence failed: " << readText(*root_ + "/make.log");
-    work_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::create_directories(work_);
-  }
-
-  static std::string sequence()
-  {
-    return *root_ + "/sequence";
-  }
-
+  /// Runs descriptor_benchmark with @p arguments; its output goes next to the work folder.
   ProgramRun run(const std::string& arguments) const
   {
     const std::string out = work_ + "/../" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".out";
-    const std::string err = out + ".err";
-    const std::string command =
-        std::string(MSD_VO_DESCRIPTOR_BENCHMARK) + " " + arguments + " > " + quoted(out) + " 2> " + quoted(err);
-    const int status = std::system(command.c_str());
-    ProgramRun result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.out = readText(out);
-    result.err = readText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return result;
+    return msd_vo::test::runProgram(MSD_VO_DESCRIPTOR_BENCHMARK, arguments, out, out + ".err");
   }
 
   /// Names of the entries of @p folder, sorted (hidden temporary files included).
@@ -163,14 +89,7 @@ protected:
     std::sort(names.begin(), names.end());
     return names;
   }
-
-  static std::string* root_;
-  static int sequence_status_;
-  std::string work_;
 };
-
-std::string* DescriptorBenchmarkProgram::root_ = nullptr;
-int DescriptorBenchmarkProgram::sequence_status_ = -1;
 
 TEST_F(DescriptorBenchmarkProgram, HelpPrintsUsageAndExitsZero)
 {

@@ -1,26 +1,19 @@
 // Runs the kitti_odometry program as a user would: arguments, exit codes, messages and the files
 // it writes, on a small sequence written by make_synthetic_sequence into a temporary folder.
 
+#include "program_test.h"
+
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #ifndef MSD_VO_KITTI_ODOMETRY
 #error "MSD_VO_KITTI_ODOMETRY must give the path of the kitti_odometry program (see CMakeLists.txt)"
-#endif
-#ifndef MSD_VO_MAKE_SYNTHETIC_SEQUENCE
-#error "MSD_VO_MAKE_SYNTHETIC_SEQUENCE must give the path of make_synthetic_sequence (see CMakeLists.txt)"
 #endif
 
 namespace fs = std::filesystem;
@@ -30,95 +23,23 @@ namespace
 
 constexpr int kFrames = 12;
 
-/// What a program run produced.
-struct ProgramRun
-{
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using msd_vo::test::lines;
+using msd_vo::test::ProgramRun;
+using msd_vo::test::quoted;
+using msd_vo::test::readText;
 
-std::string readText(const std::string& path)
-{
-  std::ifstream file(path, std::ios::binary);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
-
-std::vector<std::string> lines(const std::string& text)
-{
-  std::vector<std::string> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line))
-    out.push_back(line);
-  return out;
-}
-
-std::string quoted(const std::string& s)
-{
-  std::string out = "'";
-  for (char c : s)
-    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-class KittiOdometryProgram : public ::testing::Test
+class KittiOdometryProgram : public msd_vo::test::SyntheticSequenceTest
 {
 protected:
-  // One sequence for all tests: writing it is the slow part.
   static void SetUpTestSuite()
   {
-    static std::atomic<int> counter{ 0 };
-    root_ = new std::string((fs::temp_directory_path() / ("msd_vo_kitti_odometry_test_" +
-                                                          std::to_string(::getpid()) + "_" +
-                                                          std::to_string(counter++)))
-                                .string());
-    fs::remove_all(*root_);
-    fs::create_directories(*root_);
-    const std::string command = std::string(MSD_VO_MAKE_SYNTHETIC_SEQUENCE) + " " + quoted(sequence()) +
-                                " --frames " + std::to_string(kFrames) + " --width 480 --height 160 --quiet > " +
-                                quoted(*root_ + "/make.log") + " 2>&1";
-    sequence_status_ = std::system(command.c_str());
-  }
-
-  static void TearDownTestSuite()
-  {
-    std::error_code ignored;
-    fs::remove_all(*root_, ignored);
-    delete root_;
-    root_ = nullptr;
-  }
-
-  void SetUp() override
-  {
-    ASSERT_TRUE(WIFEXITED(sequence_status_) && WEXITSTATUS(sequence_status_) == 0)
-        << "make_synthetic_sequence failed: " << readText(*root_ + "/make.log");
-    work_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::create_directories(work_);
-  }
-
-  static std::string sequence()
-  {
-    return *root_ + "/sequence";
+    writeSequence("msd_vo_kitti_odometry_test", kFrames, 480, 160);
   }
 
   /// Runs kitti_odometry with @p arguments (already quoted where needed).
   ProgramRun run(const std::string& arguments) const
   {
-    const std::string out = work_ + "/stdout.txt";
-    const std::string err = work_ + "/stderr.txt";
-    const std::string command =
-        std::string(MSD_VO_KITTI_ODOMETRY) + " " + arguments + " > " + quoted(out) + " 2> " + quoted(err);
-    const int status = std::system(command.c_str());
-    ProgramRun result;
-    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    result.out = readText(out);
-    result.err = readText(err);
-    fs::remove(out);
-    fs::remove(err);
-    return result;
+    return msd_vo::test::runProgram(MSD_VO_KITTI_ODOMETRY, arguments, work_ + "/stdout.txt", work_ + "/stderr.txt");
   }
 
   /// Files in the work folder (the outputs, and nothing half-written next to them).
@@ -130,14 +51,7 @@ protected:
     std::sort(names.begin(), names.end());
     return names;
   }
-
-  static std::string* root_;
-  static int sequence_status_;
-  std::string work_;
 };
-
-std::string* KittiOdometryProgram::root_ = nullptr;
-int KittiOdometryProgram::sequence_status_ = -1;
 
 TEST_F(KittiOdometryProgram, HelpPrintsUsageAndExitsZero)
 {

@@ -7,6 +7,7 @@
 #include "msd_vo/core/parameters.h"
 
 #include "../core/invalid_parameters.h"
+#include "program_test.h"
 
 #include <gtest/gtest.h>
 
@@ -33,9 +34,6 @@
 #ifndef MSD_VO_KITTI_ODOMETRY
 #error "MSD_VO_KITTI_ODOMETRY must give the path of the kitti_odometry program (see CMakeLists.txt)"
 #endif
-#ifndef MSD_VO_MAKE_SYNTHETIC_SEQUENCE
-#error "MSD_VO_MAKE_SYNTHETIC_SEQUENCE must give the path of make_synthetic_sequence (see CMakeLists.txt)"
-#endif
 #if !defined(MSD_VO_EVALUATE_ODOMETRY) || !defined(MSD_VO_KITTI_TO_BAG)
 #error "MSD_VO_EVALUATE_ODOMETRY and MSD_VO_KITTI_TO_BAG must give the paths of those programs (see CMakeLists.txt)"
 #endif
@@ -49,13 +47,7 @@ namespace
 
 constexpr int kFrames = 12;
 
-std::string readText(const std::string& path)
-{
-  std::ifstream file(path, std::ios::binary);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using msd_vo::test::readText;
 
 void writeText(const std::string& path, const std::string& text)
 {
@@ -125,38 +117,13 @@ std::vector<std::string> outputsIn(const std::string& folder)
   return names;
 }
 
-class OfflineFaults : public ::testing::Test
+class OfflineFaults : public msd_vo::test::SyntheticSequenceTest
 {
 protected:
   // One small sequence for all tests (written once), copied where a test breaks it.
   static void SetUpTestSuite()
   {
-    root_ = new std::string(
-        (fs::temp_directory_path() / ("msd_vo_offline_faults_" + std::to_string(::getpid()))).string());
-    fs::remove_all(*root_);
-    fs::create_directories(*root_);
-    status_ = run(MSD_VO_MAKE_SYNTHETIC_SEQUENCE,
-                  { sequence(), "--frames", std::to_string(kFrames), "--width", "480", "--height", "160", "--quiet" },
-                  *root_);
-  }
-
-  static void TearDownTestSuite()
-  {
-    std::error_code ignored;
-    fs::remove_all(*root_, ignored);
-    delete root_;
-  }
-
-  void SetUp() override
-  {
-    ASSERT_EQ(status_, 0) << "make_synthetic_sequence failed: " << readText(*root_ + "/stderr.log");
-    work_ = *root_ + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
-    fs::create_directories(work_);
-  }
-
-  static std::string sequence()
-  {
-    return *root_ + "/sequence";
+    writeSequence("msd_vo_offline_faults", kFrames, 480, 160);
   }
 
   /// A copy of the sequence in the work folder, to break.
@@ -200,13 +167,7 @@ protected:
     return run(MSD_VO_KITTI_ODOMETRY, arguments, work_, err);
   }
 
-  static std::string* root_;
-  static int status_;
-  std::string work_;
 };
-
-std::string* OfflineFaults::root_ = nullptr;
-int OfflineFaults::status_ = -1;
 
 #define EXPECT_CONTAINS(text, part) EXPECT_NE((text).find(part), std::string::npos) << (text)
 
