@@ -97,11 +97,22 @@ link_sources() {
   rm -f "${pkg}/build_ws"
 }
 
+# Arguments go to catkin_make (targets, -D options); MSD_VO_BUILD_TYPE overrides Release.
 build_package() {
+  local build_type="${MSD_VO_BUILD_TYPE:-Release}"
   source_ros
   mkdir -p "${MSD_VO_WS}/src"
   link_sources
-  say "building msd_vo (Release) in ${MSD_VO_WS}"
-  (cd "${MSD_VO_WS}" && catkin_make -DCMAKE_BUILD_TYPE=Release -j2 "$@")
+  say "building msd_vo (${build_type}) in ${MSD_VO_WS}"
+  (cd "${MSD_VO_WS}" && catkin_make -DCMAKE_BUILD_TYPE="${build_type}" -j2 "$@")
   set +u; source "${MSD_VO_WS}/devel/setup.bash"; set -u
+}
+
+# MSD_VO_DATA (the real data with ground truth) defaults to ../shared/data next to the repo when
+# that folder exists; the tests that need it skip without it.
+default_data_dir() {
+  if [ -z "${MSD_VO_DATA:-}" ] && [ -d "${MSD_VO_ROOT}/../shared/data" ]; then
+    MSD_VO_DATA="$(cd "${MSD_VO_ROOT}/../shared/data" && pwd)"
+    export MSD_VO_DATA
+  fi
 }
