@@ -17,6 +17,7 @@
 #include "msd_vo/dataset/yaml_config.h"
 #include "msd_vo/eval/kitti_metric.h"
 #include "msd_vo/eval/motion_nees.h"
+#include "msd_vo/eval/trajectory_plot.h"
 
 #include <boost/program_options.hpp>
 #include <opencv2/features2d.hpp>
@@ -217,8 +218,8 @@ void runPrecisionPass(const msd_vo::KittiSequence& sequence, std::size_t frames,
   for (PrecisionConfig& config : configs)
     if (config.table)
     {
-      const int scales = config.params.type == "msd" ? static_cast<int>(config.params.patch_sizes.size()) : 1;
-      voters.push_back({ &config, std::make_unique<msd_vo::CircleMatcher>(params.matcher, scales) });
+      voters.push_back(
+          { &config, std::make_unique<msd_vo::CircleMatcher>(params.matcher, config.params.kdTreeScales()) });
     }
 
   const cv::Size size = sequence.imageSize();
@@ -395,17 +396,8 @@ OdometryRun runOdometry(const msd_vo::KittiSequence& sequence, std::size_t frame
 // Fig. 3 plot
 // --------------------------------------------------------------------------------------------
 
-/// 1, 2 or 5 times a power of ten, so that about @p target steps span @p span.
-double niceStep(double span, double target)
-{
-  const double raw = span / target;
-  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
-  const double fraction = raw / magnitude;
-  return (fraction < 1.5 ? 1.0 : fraction < 3.5 ? 2.0 : fraction < 7.5 ? 5.0 : 10.0) * magnitude;
-}
-
 /// A line plot of AP against the scale factor, one line per number of scales, drawn with
-/// OpenCV (the project has no plotting library; this is the few lines it needs).
+/// OpenCV and the axis helpers of the trajectory plot (msd_vo/eval/trajectory_plot.h).
 cv::Mat plotFig3(const std::vector<PrecisionConfig>& configs, const std::string& subtitle)
 {
   const int width = 960;
@@ -430,7 +422,7 @@ cv::Mat plotFig3(const std::vector<PrecisionConfig>& configs, const std::string&
     lo = 0.0;
     hi = 1.0;
   }
-  const double step = niceStep(std::max(hi - lo, 0.01), 6.0);
+  const double step = msd_vo::niceStep(std::max(hi - lo, 0.01), 6.0);
   const double y0 = std::floor(lo / step - 0.3) * step;
   const double y1 = std::ceil(hi / step + 0.3) * step;
   const double x0 = kFig3FactorTenthsFirst / 10.0 - 0.05;
@@ -447,14 +439,13 @@ cv::Mat plotFig3(const std::vector<PrecisionConfig>& configs, const std::string&
   };
 
   // Grid, ticks and tick labels.
-  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
   for (double y = y0; y <= y1 + 1e-9; y += step)
   {
     const cv::Point p = toPixel(x0, y);
     cv::line(image, p, cv::Point(area.x + area.width, p.y), grid_colour, 1, cv::LINE_AA);
     cv::line(image, p, cv::Point(p.x - 6, p.y), text_colour, 1, cv::LINE_AA);
     int baseline = 0;
-    const std::string label = fixed(y, decimals);
+    const std::string label = msd_vo::formatTick(y, step);
     const cv::Size s = cv::getTextSize(label, font, 0.5, 1, &baseline);
     cv::putText(image, label, cv::Point(p.x - 10 - s.width, p.y + s.height / 2), font, 0.5, text_colour, 1,
                 cv::LINE_AA);

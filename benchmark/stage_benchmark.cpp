@@ -193,9 +193,7 @@ void BM_Match(benchmark::State& state)
       descriptor->describe(features[frame][camera].keypoints, features[frame][camera].descriptors);
     }
   }
-  // The kd-tree key sums MSD over its scales; the other descriptors are indexed whole.
-  const int scales = params().descriptor.type == "msd" ? static_cast<int>(params().descriptor.patch_sizes.size()) : 1;
-  msd_vo::CircleMatcher matcher(params().matcher, scales);
+  msd_vo::CircleMatcher matcher(params().matcher, params().descriptor.kdTreeScales());
   std::vector<msd_vo::StereoPair> stereo_ref;
   std::vector<msd_vo::StereoPair> stereo_cur;
   matcher.indexCurrentLeft(features[0][0]);

@@ -190,11 +190,7 @@ void StereoOdometry::setParams(const StereoOdometryParams& params)
   params_ = params;
   for (auto& worker : workers_)
     worker = std::make_unique<ImageWorker>(params_.detector, params_.descriptor);
-  // The kd-tree key sums the descriptor over its scales: only MSD has several.
-  const int descriptor_scales = params_.descriptor.parsedType() == DescriptorType::Msd
-                                    ? static_cast<int>(params_.descriptor.patch_sizes.size())
-                                    : 1;
-  matcher_ = std::make_unique<CircleMatcher>(params_.matcher, descriptor_scales);
+  matcher_ = std::make_unique<CircleMatcher>(params_.matcher, params_.descriptor.kdTreeScales());
   estimator_ = std::make_unique<StereoMotionEstimator>(params_.estimator);
   restartTracking();
 }

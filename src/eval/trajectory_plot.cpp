@@ -40,7 +40,31 @@ struct TopViewMapping
   }
 };
 
-// 1, 2 or 5 times a power of ten, so that about target_lines grid lines span the range.
+std::vector<cv::Point> toFixedPoint(const std::vector<Eigen::Isometry3d>& poses, const TopViewMapping& mapping)
+{
+  std::vector<cv::Point> points;
+  points.reserve(poses.size());
+  for (const Eigen::Isometry3d& pose : poses)
+  {
+    const cv::Point2d pixel = mapping.toPixel(pose.translation().x(), pose.translation().z());
+    points.emplace_back(static_cast<int>(std::lround(pixel.x * kSubPixel)),
+                        static_cast<int>(std::lround(pixel.y * kSubPixel)));
+  }
+  return points;
+}
+
+void putText(cv::Mat& image, const std::string& text, cv::Point origin, double scale, int thickness = 1)
+{
+  cv::putText(image, text, origin, kFont, scale, kText, thickness, cv::LINE_AA);
+}
+
+cv::Size textSize(const std::string& text, double scale, int thickness = 1)
+{
+  int baseline = 0;
+  return cv::getTextSize(text, kFont, scale, thickness, &baseline);
+}
+}  // namespace
+
 double niceStep(double span, double target_lines)
 {
   const double raw = span / target_lines;
@@ -72,31 +96,6 @@ std::string formatTick(double value, double step)
   std::snprintf(text, sizeof(text), "%.*f", decimals, value);
   return text;
 }
-
-std::vector<cv::Point> toFixedPoint(const std::vector<Eigen::Isometry3d>& poses, const TopViewMapping& mapping)
-{
-  std::vector<cv::Point> points;
-  points.reserve(poses.size());
-  for (const Eigen::Isometry3d& pose : poses)
-  {
-    const cv::Point2d pixel = mapping.toPixel(pose.translation().x(), pose.translation().z());
-    points.emplace_back(static_cast<int>(std::lround(pixel.x * kSubPixel)),
-                        static_cast<int>(std::lround(pixel.y * kSubPixel)));
-  }
-  return points;
-}
-
-void putText(cv::Mat& image, const std::string& text, cv::Point origin, double scale, int thickness = 1)
-{
-  cv::putText(image, text, origin, kFont, scale, kText, thickness, cv::LINE_AA);
-}
-
-cv::Size textSize(const std::string& text, double scale, int thickness = 1)
-{
-  int baseline = 0;
-  return cv::getTextSize(text, kFont, scale, thickness, &baseline);
-}
-}  // namespace
 
 cv::Mat plotTrajectoryTopView(const std::vector<Eigen::Isometry3d>& ground_truth,
                               const std::vector<Eigen::Isometry3d>& estimate, const TrajectoryPlotParams& params)

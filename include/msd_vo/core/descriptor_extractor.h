@@ -62,6 +62,13 @@ struct DescriptorParams
   {
     return descriptorTypeFromString(type);
   }
+
+  /// @brief Scales the circle matcher's kd-tree key sums the descriptor over: MSD's patch count;
+  ///        1 for the other descriptors, which are indexed whole. Throws like parsedType().
+  int kdTreeScales() const
+  {
+    return parsedType() == DescriptorType::Msd ? static_cast<int>(patch_sizes.size()) : 1;
+  }
 };
 
 /**

@@ -87,11 +87,6 @@ public:
   {
     return offsets_;
   }
-  /// @brief Gaussian weight of sample (k, l) (x index k, y index l), 20 x 20, CV_32F.
-  const cv::Mat& weights() const
-  {
-    return weights_;
-  }
 
 private:
   double scale_ = 1.25;

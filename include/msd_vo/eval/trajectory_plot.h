@@ -37,6 +37,13 @@ cv::Mat plotTrajectoryTopView(const std::vector<Eigen::Isometry3d>& ground_truth
                               const std::vector<Eigen::Isometry3d>& estimate,
                               const TrajectoryPlotParams& params = TrajectoryPlotParams());
 
+/// @brief Grid step for a plot axis: 1, 2 or 5 times a power of ten, so that about
+///        @p target_lines grid lines span @p span.
+double niceStep(double span, double target_lines);
+
+/// @brief A tick label of @p value with as many decimals as @p step needs (never "-0").
+std::string formatTick(double value, double step);
+
 }  // namespace msd_vo
 
 #endif  // MSD_VO_EVAL_TRAJECTORY_PLOT_H
