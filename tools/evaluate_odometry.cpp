@@ -191,7 +191,7 @@ int main(int argc, char** argv)
     if (msd_vo::tools::interruptSignal())
     {
       std::cerr << "error: interrupted by " << msd_vo::tools::interruptName() << ": nothing written\n";
-      return 128 + msd_vo::tools::interruptSignal();
+      return msd_vo::tools::interruptedExitStatus();
     }
     if (!plot_path.empty())
     {
@@ -215,6 +215,6 @@ int main(int argc, char** argv)
   catch (const std::exception& error)
   {
     std::cerr << "error: " << error.what() << "\n";
-    return msd_vo::tools::interruptSignal() ? 128 + msd_vo::tools::interruptSignal() : 1;
+    return msd_vo::tools::errorExitStatus();
   }
 }

@@ -33,6 +33,19 @@ inline int interruptSignal()
   return g_interrupt_signal;
 }
 
+/// @return the exit status of an interrupted run: 128 + the signal number (130, 143), as a shell.
+inline int interruptedExitStatus()
+{
+  return 128 + g_interrupt_signal;
+}
+
+/// @return the exit status after an error: interruptedExitStatus() when a signal came first (the
+///         error may be its consequence), otherwise 1.
+inline int errorExitStatus()
+{
+  return g_interrupt_signal ? interruptedExitStatus() : 1;
+}
+
 /// @return "SIGINT" or "SIGTERM", for messages.
 inline const char* interruptName()
 {

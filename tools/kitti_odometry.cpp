@@ -293,7 +293,7 @@ int main(int argc, char** argv)
     std::cerr << (interactive ? "\n" : "") << "error: interrupted by " << msd_vo::tools::interruptName()
               << " at frame " << interrupted.frame << ": nothing written (" << output
               << (stats.empty() ? "" : ", " + stats) << ")\n";
-    return 128 + msd_vo::tools::interruptSignal();
+    return msd_vo::tools::interruptedExitStatus();
   }
   catch (const std::exception& e)
   {

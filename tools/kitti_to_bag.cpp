@@ -487,7 +487,7 @@ int main(int argc, char** argv)
   catch (const std::exception& e)
   {
     std::cerr << "error: " << e.what() << "\n";
-    return msd_vo::tools::interruptSignal() ? 128 + msd_vo::tools::interruptSignal() : 1;
+    return msd_vo::tools::errorExitStatus();
   }
   return 0;
 }

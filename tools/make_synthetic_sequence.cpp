@@ -199,7 +199,7 @@ int main(int argc, char** argv)
     std::cerr << "error: interrupted by " << msd_vo::tools::interruptName() << " after "
               << interrupted.frames_done << " frames: " << output
               << " holds no complete sequence (no calib.txt, times.txt)\n";
-    return 128 + msd_vo::tools::interruptSignal();
+    return msd_vo::tools::interruptedExitStatus();
   }
   catch (const std::exception& e)
   {

@@ -37,15 +37,13 @@ from bag_regression import header_stamp, program, run  # noqa: E402  (the same h
 PKG = "msd_vo"
 
 
-def odometry_fields(data):
-    """Position, quaternion and the pose covariance diagonal of a serialised nav_msgs/Odometry without its seq."""
+def odometry_pose(data):
+    """Position and quaternion (x, y, z, qx, qy, qz, qw) of a serialised nav_msgs/Odometry without its seq."""
     offset = 8  # stamp (the bytes kept start after the seq)
     for _ in range(2):  # header.frame_id, child_frame_id
         (length,) = struct.unpack_from("<I", data, offset)
         offset += 4 + length
-    pose = struct.unpack_from("<7d", data, offset)
-    covariance = struct.unpack_from("<36d", data, offset + 56)
-    return pose, [covariance[7 * i] for i in range(6)]
+    return struct.unpack_from("<7d", data, offset)
 
 
 class Collector(object):
@@ -202,10 +200,9 @@ class BagDeterminism(unittest.TestCase):
                 different = [s for s in sorted(reference) if s in other and other[s] != reference[s]]
                 if different:
                     first = different[0]
-                    (p0, q0), (p1, q1) = [(f[0][:3], f[0][3:]) for f in (odometry_fields(reference[first]),
-                                                                          odometry_fields(other[first]))]
-                    worst = max(max(abs(a - b) for a, b in zip(odometry_fields(reference[s])[0],
-                                                             odometry_fields(other[s])[0])) for s in different)
+                    p0, p1 = odometry_pose(reference[first])[:3], odometry_pose(other[first])[:3]
+                    worst = max(max(abs(a - b) for a, b in zip(odometry_pose(reference[s]), odometry_pose(other[s])))
+                                for s in different)
                     self.fail("%s in play %d differs from %s in play 1 at %d of %d stamps; first at %.3f s: "
                               "position %s vs %s; largest pose difference %.3g"
                               % (node, play + 1, self.nodes[0], len(different), len(reference), first * 1e-9,
@@ -222,7 +219,7 @@ class BagDeterminism(unittest.TestCase):
             for node in self.nodes:
                 received = c.odometry.get((node, play), {})
                 self.assertTrue(received, "no odometry from %s in play %d" % (node, play + 1))
-                pose, _ = odometry_fields(received[min(received)])
+                pose = odometry_pose(received[min(received)])
                 for value, identity in zip(pose, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)):
                     self.assertAlmostEqual(value, identity, delta=1e-9,
                                            msg="%s play %d does not start at the identity: %s"

@@ -16,10 +16,9 @@
 //   ~node (string, "/stereo_odometry")              namespace of the odometry's outputs and services
 //   ~stereo (string, "/stereo")                     namespace of the camera topics
 //   ~manager (string, "/stereo_odometry_manager")   the nodelet manager: its pid, its name on /rosout
-//   ~sync_check_period (double, 15) [s]             the node's ~sync_check_period
-//   ~failure_variance (double, 1000) [m^2]          the node's ~odometry/failure_variance
 //   ~burst_frames (int, 200)                        sets published as fast as possible in the burst
 //   ~burst_memory_bound_mb (double, 40) [MB]        allowed peak VmRSS growth of the manager in the burst
+// The node's sync_check_period and odometry/failure_variance are read from its private namespace.
 
 #include "msd_vo/OdometryInfo.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
@@ -112,8 +111,10 @@ protected:
     pnh.param<std::string>("node", node_, "/stereo_odometry");
     pnh.param<std::string>("stereo", stereo_, "/stereo");
     pnh.param<std::string>("manager", manager_, "/stereo_odometry_manager");
-    pnh.param("sync_check_period", sync_check_period_, 15.0);
-    pnh.param("failure_variance", failure_variance_, 1000.0);
+    // The node's own values (its private parameters, from the launch file and the YAML), so that
+    // the test cannot disagree with the node; the defaults are the node's defaults.
+    ros::param::param(node_ + "/sync_check_period", sync_check_period_, 15.0);
+    ros::param::param(node_ + "/odometry/failure_variance", failure_variance_, 1000.0);
     pnh.param("burst_frames", burst_frames_, 200);
     pnh.param("burst_memory_bound_mb", burst_memory_bound_mb_, 40.0);
 
