@@ -274,10 +274,9 @@ int CircleMatcher::cellOf(const cv::Point2f& p) const
   return row * grid_cols_ + col;
 }
 
-int CircleMatcher::nearestRight(const uchar* query, const cv::Point2f& centre, double radius_px,
-                                const ImageFeatures& right, float* squared_distance) const
+int CircleMatcher::nearestRight(const cv::Mat& query_descriptors, int query_row, const cv::Point2f& centre,
+                                double radius_px, const ImageFeatures& right, float* squared_distance) const
 {
-  const int dims = right.descriptors.cols;
   const double radius_sq = radius_px * radius_px;
   const int col0 = std::max(0, static_cast<int>((centre.x - radius_px) / grid_cell_));
   const int col1 = std::min(grid_cols_ - 1, static_cast<int>((centre.x + radius_px) / grid_cell_));
@@ -296,16 +295,7 @@ int CircleMatcher::nearestRight(const uchar* query, const cv::Point2f& centre, d
         const cv::Point2f d = right.keypoints[index].pt - centre;
         if (d.x * d.x + d.y * d.y > radius_sq)
           continue;
-        float distance;
-        if (binary_)
-        {
-          const float d = static_cast<float>(cv::hal::normHamming(query, right.descriptors.ptr<uchar>(index), dims));
-          distance = d * d;
-        }
-        else
-        {
-          distance = cv::normL2Sqr(reinterpret_cast<const float*>(query), right.descriptors.ptr<float>(index), dims);
-        }
+        const float distance = squaredDistance(query_descriptors, query_row, right.descriptors, index);
         if (distance < best_distance)
         {
           best_distance = distance;
@@ -436,10 +426,9 @@ int CircleMatcher::matchCircle(const ImageFeatures& left_ref, const ImageFeature
     // Close the circle through the right images: among the current right features around the
     // stereo partner of the left match, that partner must be (about) the nearest to the reference
     // right feature's descriptor. An exact local search: the kd-tree holds the left image only.
-    const uchar* right_query = right_ref.descriptors.ptr<uchar>(stereo_ref[i].right);
     float nearest_distance = 0.0f;
-    const int nearest = nearestRight(right_query, right_cur.keypoints[r_cur].pt, params_.temporal_window_px,
-                                     right_cur, &nearest_distance);
+    const int nearest = nearestRight(right_ref.descriptors, stereo_ref[i].right, right_cur.keypoints[r_cur].pt,
+                                     params_.temporal_window_px, right_cur, &nearest_distance);
     const float right_distance =
         squaredDistance(right_ref.descriptors, stereo_ref[i].right, right_cur.descriptors, r_cur);
     // It closes when r_cur is the nearest, or no farther than the ratio test would tolerate: only a

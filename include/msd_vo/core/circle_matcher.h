@@ -137,9 +137,10 @@ private:
   /// Sorts the right features into a grid of @p cell_px cells for nearestRight().
   void indexRight(const ImageFeatures& right, double cell_px);
   int cellOf(const cv::Point2f& p) const;
-  /// Index of the right feature within @p radius_px of @p centre nearest to @p query (-1: none).
-  int nearestRight(const uchar* query, const cv::Point2f& centre, double radius_px, const ImageFeatures& right,
-                   float* squared_distance) const;
+  /// Index of the right feature within @p radius_px of @p centre nearest to descriptor row
+  /// @p query_row of @p query_descriptors (-1: none).
+  int nearestRight(const cv::Mat& query_descriptors, int query_row, const cv::Point2f& centre, double radius_px,
+                   const ImageFeatures& right, float* squared_distance) const;
   /// The kd-tree key of a descriptor seen on image row @p row (key_dims_ floats).
   void makeKey(const float* descriptor, float row, float* key) const;
   /// Best neighbour of @p query (a descriptor, expected on image row @p row) among those
