@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace msd_vo
 {
@@ -33,12 +34,12 @@ void uprightInside(const std::vector<cv::KeyPoint>& keypoints, const cv::Size& s
 
 }  // namespace
 
-SiftDescriptor::SiftDescriptor(int patch_size)
-  : sift_(cv::SIFT::create(0, 1)), keypoint_size_(patch_size / 6.0f), border_px_(patch_size / 2 + 1)
+OpenCvDescriptor::OpenCvDescriptor(cv::Ptr<cv::Feature2D> feature, float keypoint_size, int border_px)
+  : feature_(std::move(feature)), keypoint_size_(keypoint_size), border_px_(border_px)
 {
 }
 
-bool SiftDescriptor::setImage(const cv::Mat& image)
+bool OpenCvDescriptor::setImage(const cv::Mat& image)
 {
   if (image.empty() || image.type() != CV_8UC1)
   {
@@ -49,24 +50,38 @@ bool SiftDescriptor::setImage(const cv::Mat& image)
   return true;
 }
 
+bool OpenCvDescriptor::computeInside(const std::vector<cv::KeyPoint>& keypoints) const
+{
+  if (image_.empty() || keypoints.empty())
+    return false;
+  // The keypoints are at whole pixels, as for the other descriptors (the pipeline's corners are).
+  uprightInside(keypoints, image_.size(), border_px_, keypoint_size_, inside_);
+  if (inside_.empty())
+    return false;
+  feature_->compute(image_, inside_, raw_);
+  return true;
+}
+
+// cv::SIFT::create(nfeatures, nOctaveLayers): 1 layer keeps the unused pyramid smallest (see the header).
+SiftDescriptor::SiftDescriptor(int patch_size)
+  : OpenCvDescriptor(cv::SIFT::create(0, 1), patch_size / 6.0f, patch_size / 2 + 1)
+{
+}
+
 void SiftDescriptor::describe(const std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const
 {
   const int dims = dimension();
   descriptors.create(static_cast<int>(keypoints.size()), dims, CV_32F);
   descriptors.setTo(0.0f);
-  if (image_.empty() || keypoints.empty())
+  if (!computeInside(keypoints))
     return;
-  // The keypoints are at whole pixels, as for the other descriptors (the pipeline's corners are).
-  uprightInside(keypoints, image_.size(), border_px_, keypoint_size_, inside_);
-  if (inside_.empty())
-    return;
-  sift_->compute(image_, inside_, raw_);
-  CV_Assert(raw_.type() == CV_32F && raw_.rows == static_cast<int>(inside_.size()));
-  for (int j = 0; j < raw_.rows; ++j)
+  const cv::Mat& raw = this->raw();
+  CV_Assert(raw.type() == CV_32F && raw.rows == static_cast<int>(inside().size()));
+  for (int j = 0; j < raw.rows; ++j)
   {
-    const float* in = raw_.ptr<float>(j);
-    float* out = descriptors.ptr<float>(inside_[j].class_id);
-    const double norm = cv::norm(raw_.row(j), cv::NORM_L2);
+    const float* in = raw.ptr<float>(j);
+    float* out = descriptors.ptr<float>(inside()[j].class_id);
+    const double norm = cv::norm(raw.row(j), cv::NORM_L2);
     if (norm == 0.0)
       continue;
     const double inv_norm = 1.0 / norm;
@@ -75,39 +90,26 @@ void SiftDescriptor::describe(const std::vector<cv::KeyPoint>& keypoints, cv::Ma
   }
 }
 
-OrbDescriptor::OrbDescriptor(int patch_size) : border_px_(patch_size / 2 + 1)
+// cv::ORB::create(nfeatures, scaleFactor, nlevels, edgeThreshold, firstLevel, WTA_K, scoreType,
+// patchSize, fastThreshold): nfeatures, scaleFactor, fastThreshold and the score type only matter
+// for detection. The keypoint size is the patch.
+OrbDescriptor::OrbDescriptor(int patch_size)
+  : OpenCvDescriptor(cv::ORB::create(500, 1.2f, 1, patch_size / 2 + 1, 0, 2, cv::ORB::HARRIS_SCORE, patch_size, 20),
+                     static_cast<float>(patch_size), patch_size / 2 + 1)
 {
-  // nfeatures, scaleFactor, fastThreshold and the score type only matter for detection.
-  orb_ = cv::ORB::create(500, 1.2f, 1, border_px_, 0, 2, cv::ORB::HARRIS_SCORE, patch_size, 20);
-}
-
-bool OrbDescriptor::setImage(const cv::Mat& image)
-{
-  if (image.empty() || image.type() != CV_8UC1)
-  {
-    image_.release();
-    return false;
-  }
-  image_ = image;
-  return true;
 }
 
 void OrbDescriptor::describe(const std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const
 {
   descriptors.create(static_cast<int>(keypoints.size()), dimension(), CV_8U);
   descriptors.setTo(0);
-  if (image_.empty() || keypoints.empty())
+  // compute() filters and may reorder the keypoints; class_id still names each survivor's row.
+  if (!computeInside(keypoints) || raw().empty())
     return;
-  uprightInside(keypoints, image_.size(), border_px_, static_cast<float>(2 * border_px_ - 1), inside_);
-  if (inside_.empty())
-    return;
-  // compute() filters and may reorder inside_; class_id still names each survivor's row.
-  orb_->compute(image_, inside_, raw_);
-  if (raw_.empty())
-    return;
-  CV_Assert(raw_.type() == CV_8U && raw_.cols == dimension() && raw_.rows == static_cast<int>(inside_.size()));
-  for (int j = 0; j < raw_.rows; ++j)
-    raw_.row(j).copyTo(descriptors.row(inside_[j].class_id));
+  const cv::Mat& raw = this->raw();
+  CV_Assert(raw.type() == CV_8U && raw.cols == dimension() && raw.rows == static_cast<int>(inside().size()));
+  for (int j = 0; j < raw.rows; ++j)
+    raw.row(j).copyTo(descriptors.row(inside()[j].class_id));
 }
 
 }  // namespace msd_vo

@@ -13,6 +13,54 @@ namespace msd_vo
 {
 
 /**
+ * @brief What the OpenCV descriptors (SIFT, ORB) share: the image kept by reference, the border,
+ *        and handing OpenCV the corners inside the border as upright keypoints of one size at
+ *        octave 0, each with class_id = its index among the given keypoints (OpenCV may drop or
+ *        reorder them; class_id still names each result row's keypoint).
+ *
+ * describe() reuses buffers of the object: call it from one thread at a time (one object per camera).
+ */
+class OpenCvDescriptor : public DescriptorExtractor
+{
+public:
+  int borderPx() const override
+  {
+    return border_px_;
+  }
+  /// @brief Keeps a reference to @p image (not a copy) until the next call.
+  bool setImage(const cv::Mat& image) override;
+
+  /// @brief The keypoint size passed to OpenCV [px].
+  float keypointSize() const
+  {
+    return keypoint_size_;
+  }
+
+protected:
+  OpenCvDescriptor(cv::Ptr<cv::Feature2D> feature, float keypoint_size, int border_px);
+
+  /// Runs OpenCV's compute() on the keypoints inside the border; false when there is no image or
+  /// no keypoint inside. Then raw() holds the rows and inside()[j].class_id names row j's keypoint.
+  bool computeInside(const std::vector<cv::KeyPoint>& keypoints) const;
+  const cv::Mat& raw() const
+  {
+    return raw_;
+  }
+  const std::vector<cv::KeyPoint>& inside() const
+  {
+    return inside_;
+  }
+
+private:
+  cv::Ptr<cv::Feature2D> feature_;
+  float keypoint_size_;
+  int border_px_;
+  cv::Mat image_;
+  mutable std::vector<cv::KeyPoint> inside_;  // reused per call: the keypoints passed to OpenCV
+  mutable cv::Mat raw_;
+};
+
+/**
  * @brief OpenCV's SIFT descriptor (cv::SIFT::compute) at the given corners: fixed size, angle 0.
  *
  * Window: OpenCV 4.6 describes a keypoint of size S (octave 0) on its 4 x 4 grid of histogram
@@ -31,10 +79,9 @@ namespace msd_vo
  * row_weight means the same). Samples outside the image are skipped by OpenCV; keypoints closer
  * than borderPx() = patch_size / 2 + 1 (MSD's border) to an edge get a zero row.
  * Note: OpenCV computes the descriptors of one call with parallel_for_ (cv::setNumThreads; the
- * environment variable OPENCV_FOR_THREADS_NUM=1 makes it single-threaded). describe() reuses
- * buffers of the object: call it from one thread at a time (one object per camera).
+ * environment variable OPENCV_FOR_THREADS_NUM=1 makes it single-threaded).
  */
-class SiftDescriptor : public DescriptorExtractor
+class SiftDescriptor : public OpenCvDescriptor
 {
 public:
   /// @param patch_size side of the descriptor grid [px], odd, >= 5
@@ -56,27 +103,8 @@ public:
   {
     return cv::NORM_L2;
   }
-  int borderPx() const override
-  {
-    return border_px_;
-  }
-  /// @brief Keeps a reference to @p image (not a copy) until the next call.
-  bool setImage(const cv::Mat& image) override;
+  /// Rows L2-normalised; keypointSize() is patch_size / 6.
   void describe(const std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const override;
-
-  /// @brief The keypoint size passed to OpenCV: patch_size / 6 [px].
-  float keypointSize() const
-  {
-    return keypoint_size_;
-  }
-
-private:
-  cv::Ptr<cv::SIFT> sift_;
-  float keypoint_size_;
-  int border_px_;
-  cv::Mat image_;
-  mutable std::vector<cv::KeyPoint> inside_;  // reused per call: the keypoints passed to OpenCV
-  mutable cv::Mat raw_;
 };
 
 /**
@@ -90,9 +118,9 @@ private:
  * edgeThreshold of the border and may reorder the rest; edgeThreshold = borderPx() =
  * patch_size / 2 + 1 (MSD's border) and each row is mapped back to its keypoint through
  * KeyPoint::class_id, so row i belongs to keypoint i and a dropped or border keypoint gets a zero
- * row (all bits 0). describe() reuses buffers of the object: one thread at a time.
+ * row (all bits 0).
  */
-class OrbDescriptor : public DescriptorExtractor
+class OrbDescriptor : public OpenCvDescriptor
 {
 public:
   /// @param patch_size side of the BRIEF test patch [px], odd, >= 5
@@ -114,20 +142,7 @@ public:
   {
     return cv::NORM_HAMMING;
   }
-  int borderPx() const override
-  {
-    return border_px_;
-  }
-  /// @brief Keeps a reference to @p image (not a copy) until the next call.
-  bool setImage(const cv::Mat& image) override;
   void describe(const std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const override;
-
-private:
-  cv::Ptr<cv::ORB> orb_;
-  int border_px_;
-  cv::Mat image_;
-  mutable std::vector<cv::KeyPoint> inside_;
-  mutable cv::Mat raw_;
 };
 
 }  // namespace msd_vo
