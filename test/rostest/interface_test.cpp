@@ -132,14 +132,12 @@ protected:
     right_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/right/image_rect", 5);
     left_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/left/camera_info", 5);
     right_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/right/camera_info", 5);
-    odom_sub_ = nh.subscribe(node_ + "/odometry", 100, &InterfaceTest::onOdometry, this);
-    info_sub_ = nh.subscribe(node_ + "/info", 100, &InterfaceTest::onInfo, this);
-    rosout_sub_ = nh.subscribe("/rosout", 100, &InterfaceTest::onLog, this);
+    outputs_.subscribe(nh, node_, 100);
     ASSERT_TRUE(waitFor(
         [this] {
           return left_pub_.getNumSubscribers() > 0 && right_pub_.getNumSubscribers() > 0 &&
                  left_info_pub_.getNumSubscribers() > 0 && right_info_pub_.getNumSubscribers() > 0 &&
-                 odom_sub_.getNumPublishers() > 0 && info_sub_.getNumPublishers() > 0;
+                 outputs_.odometry_sub.getNumPublishers() > 0 && outputs_.info_sub.getNumPublishers() > 0;
         },
         30.0))
         << "the odometry did not connect to " << stereo_ << "/... and " << node_ << "/... within 30 s";
@@ -147,25 +145,7 @@ protected:
 
   void TearDown() override
   {
-    odom_sub_.shutdown();
-    info_sub_.shutdown();
-    rosout_sub_.shutdown();
-  }
-
-  void onOdometry(const nav_msgs::OdometryConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    odometry_.push_back(*msg);
-  }
-  void onInfo(const msd_vo::OdometryInfoConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    info_.push_back(*msg);
-  }
-  void onLog(const rosgraph_msgs::LogConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    log_.push_back(*msg);
+    outputs_.shutdown();
   }
 
   /// Publishes one stereo set (4 messages with the same stamp) of sequence frame @p index.
@@ -229,9 +209,9 @@ protected:
   /// Odometry messages with a stamp after @p after.
   std::vector<nav_msgs::Odometry> odometryAfter(const ros::Time& after)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
     std::vector<nav_msgs::Odometry> out;
-    for (const nav_msgs::Odometry& o : odometry_)
+    for (const nav_msgs::Odometry& o : outputs_.odometry)
     {
       if (o.header.stamp > after)
         out.push_back(o);
@@ -241,23 +221,23 @@ protected:
 
   std::size_t odometryCount()
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return odometry_.size();
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    return outputs_.odometry.size();
   }
 
   /// Waits until the node has answered the set stamped @p stamp on ~info.
   bool waitForInfo(const ros::Time& stamp)
   {
     return waitFor([&] {
-      std::lock_guard<std::mutex> lock(mutex_);
-      return !info_.empty() && info_.back().header.stamp == stamp;
+      std::lock_guard<std::mutex> lock(outputs_.mutex);
+      return !outputs_.info.empty() && outputs_.info.back().header.stamp == stamp;
     });
   }
 
   bool logContains(std::uint8_t level, const std::string& text)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (const rosgraph_msgs::Log& entry : log_)
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    for (const rosgraph_msgs::Log& entry : outputs_.log)
     {
       if (entry.level == level && entry.msg.find(text) != std::string::npos)
         return true;
@@ -274,9 +254,9 @@ protected:
     ASSERT_TRUE(waitForInfo(last_bad)) << "the node stopped answering on ~info";
     EXPECT_TRUE(odometryAfter(before).empty()) << "odometry was published for rejected frames";
     {
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<std::mutex> lock(outputs_.mutex);
       bool named = false;
-      for (const msd_vo::OdometryInfo& info : info_)
+      for (const msd_vo::OdometryInfo& info : outputs_.info)
       {
         if (info.header.stamp > before && info.status == "invalid_input" &&
             info.reason.find(reason_part) != std::string::npos)
@@ -303,11 +283,7 @@ protected:
   static std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
 
   ros::Publisher left_pub_, right_pub_, left_info_pub_, right_info_pub_;
-  ros::Subscriber odom_sub_, info_sub_, rosout_sub_;
-  std::mutex mutex_;
-  std::vector<nav_msgs::Odometry> odometry_;
-  std::vector<msd_vo::OdometryInfo> info_;
-  std::vector<rosgraph_msgs::Log> log_;
+  msd_vo::test::OutputRecorder outputs_;
 };
 
 std::string InterfaceTest::node_;
@@ -334,10 +310,10 @@ TEST_F(InterfaceTest, OdometryInBaseFrameFollowsTheGroundTruth)
   ASSERT_GE(odometry.size(), static_cast<std::size_t>(n - 2)) << "frames were dropped";
 
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
     int ok = 0;
     double core_ms = 0.0, wrapper_ms = 0.0;
-    for (const msd_vo::OdometryInfo& info : info_)
+    for (const msd_vo::OdometryInfo& info : outputs_.info)
     {
       if (info.header.stamp <= start)
         continue;
@@ -538,18 +514,18 @@ TEST_F(InterfaceTest, TimeGoingBackwardsResetsTheOdometry)
   ASSERT_GT(toEigen(moved.back().pose.pose).translation().norm(), 0.5);
 
   // This process and the odometry's both publish on /rosout: the warning must not be missed.
-  ASSERT_TRUE(waitFor([&] { return rosout_sub_.getNumPublishers() >= 2; }));
+  ASSERT_TRUE(waitFor([&] { return outputs_.rosout_sub.getNumPublishers() >= 2; }));
   stamp_ -= ros::Duration(100.0);  // a looping bag
   const ros::Time jumped = stamp_;
   const ros::Time last = publishFrames(3);
   ASSERT_TRUE(waitFor([&] {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return !odometry_.empty() && odometry_.back().header.stamp == last;
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    return !outputs_.odometry.empty() && outputs_.odometry.back().header.stamp == last;
   })) << "no odometry after the backward jump";
   std::vector<nav_msgs::Odometry> restarted;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (const nav_msgs::Odometry& o : odometry_)
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    for (const nav_msgs::Odometry& o : outputs_.odometry)
     {
       if (o.header.stamp > jumped && o.header.stamp <= last)
         restarted.push_back(o);

@@ -142,15 +142,13 @@ protected:
     right_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/right/image_rect", 1000);
     left_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/left/camera_info", 1000);
     right_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/right/camera_info", 1000);
-    odom_sub_ = nh.subscribe(node_ + "/odometry", 1000, &RobustnessTest::onOdometry, this);
-    info_sub_ = nh.subscribe(node_ + "/info", 1000, &RobustnessTest::onInfo, this);
-    rosout_sub_ = nh.subscribe("/rosout", 1000, &RobustnessTest::onLog, this);
+    outputs_.subscribe(nh, node_, 1000);
     ASSERT_TRUE(waitFor(
         [this] {
           return left_pub_.getNumSubscribers() > 0 && right_pub_.getNumSubscribers() > 0 &&
                  left_info_pub_.getNumSubscribers() > 0 && right_info_pub_.getNumSubscribers() > 0 &&
-                 odom_sub_.getNumPublishers() > 0 && info_sub_.getNumPublishers() > 0 &&
-                 rosout_sub_.getNumPublishers() >= 2;
+                 outputs_.odometry_sub.getNumPublishers() > 0 && outputs_.info_sub.getNumPublishers() > 0 &&
+                 outputs_.rosout_sub.getNumPublishers() >= 2;
         },
         60.0))
         << "the odometry did not connect to " << stereo_ << "/... and " << node_ << "/... within 60 s";
@@ -164,25 +162,7 @@ protected:
 
   void TearDown() override
   {
-    odom_sub_.shutdown();
-    info_sub_.shutdown();
-    rosout_sub_.shutdown();
-  }
-
-  void onOdometry(const nav_msgs::OdometryConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    odometry_.push_back(*msg);
-  }
-  void onInfo(const msd_vo::OdometryInfoConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    info_.push_back(*msg);
-  }
-  void onLog(const rosgraph_msgs::LogConstPtr& msg)
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    log_.push_back(*msg);
+    outputs_.shutdown();
   }
 
   /// Sequence frame @p index at @p stamp, as a well-behaved driver publishes it.
@@ -246,9 +226,9 @@ protected:
 
   std::vector<msd_vo::OdometryInfo> infosAt(const ros::Time& stamp)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
     std::vector<msd_vo::OdometryInfo> out;
-    for (const msd_vo::OdometryInfo& info : info_)
+    for (const msd_vo::OdometryInfo& info : outputs_.info)
     {
       if (info.header.stamp == stamp)
         out.push_back(info);
@@ -258,9 +238,9 @@ protected:
 
   std::vector<nav_msgs::Odometry> odometryAt(const ros::Time& stamp)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
     std::vector<nav_msgs::Odometry> out;
-    for (const nav_msgs::Odometry& o : odometry_)
+    for (const nav_msgs::Odometry& o : outputs_.odometry)
     {
       if (o.header.stamp == stamp)
         out.push_back(o);
@@ -284,18 +264,18 @@ protected:
 
   std::size_t logMark()
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return log_.size();
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    return outputs_.log.size();
   }
 
   /// The first /rosout entry after @p mark from the manager at @p level containing every text.
   bool findLog(std::size_t mark, std::uint8_t level, const std::vector<std::string>& texts,
                std::string* found = nullptr)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (std::size_t i = mark; i < log_.size(); ++i)
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    for (std::size_t i = mark; i < outputs_.log.size(); ++i)
     {
-      const rosgraph_msgs::Log& entry = log_[i];
+      const rosgraph_msgs::Log& entry = outputs_.log[i];
       if (entry.level != level || entry.name != manager_)
         continue;
       bool all = true;
@@ -313,10 +293,13 @@ protected:
 
   std::size_t countLog(std::size_t mark, std::uint8_t level, const std::string& text)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
     std::size_t n = 0;
-    for (std::size_t i = mark; i < log_.size(); ++i)
-      n += log_[i].level == level && log_[i].name == manager_ && log_[i].msg.find(text) != std::string::npos;
+    for (std::size_t i = mark; i < outputs_.log.size(); ++i)
+    {
+      const rosgraph_msgs::Log& entry = outputs_.log[i];
+      n += entry.level == level && entry.name == manager_ && entry.msg.find(text) != std::string::npos;
+    }
     return n;
   }
 
@@ -483,11 +466,7 @@ protected:
   static std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
 
   ros::Publisher left_pub_, right_pub_, left_info_pub_, right_info_pub_;
-  ros::Subscriber odom_sub_, info_sub_, rosout_sub_;
-  std::mutex mutex_;
-  std::vector<nav_msgs::Odometry> odometry_;
-  std::vector<msd_vo::OdometryInfo> info_;
-  std::vector<rosgraph_msgs::Log> log_;
+  msd_vo::test::OutputRecorder outputs_;
 };
 
 std::string RobustnessTest::node_;
@@ -903,8 +882,8 @@ TEST_F(RobustnessTest, BurstFasterThanProcessingKeepsMemoryBounded)
     }
   });
   const std::size_t infos_before = [&] {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return info_.size();
+    std::lock_guard<std::mutex> lock(outputs_.mutex);
+    return outputs_.info.size();
   }();
   const ros::WallTime started = ros::WallTime::now();
   const SyntheticFrames& seq = sequence();
@@ -926,8 +905,8 @@ TEST_F(RobustnessTest, BurstFasterThanProcessingKeepsMemoryBounded)
   {
     std::size_t now_answered;
     {
-      std::lock_guard<std::mutex> lock(mutex_);
-      now_answered = info_.size() - infos_before;
+      std::lock_guard<std::mutex> lock(outputs_.mutex);
+      now_answered = outputs_.info.size() - infos_before;
     }
     if (now_answered == answered && now_answered > 0 && (ros::WallTime::now() - started).toSec() > 2.0)
       break;

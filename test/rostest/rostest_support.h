@@ -1,17 +1,20 @@
 // What the rostest programs (interface_test, robustness_test, long_run_test) share: the rendered
 // synthetic frames, stereo messages as a camera driver publishes them, the pid and memory of the
-// node under test, and a main() that spins while the tests run.
+// node under test, a recorder of what it publishes, and a main() that spins while the tests run.
 
 #ifndef MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
 #define MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
 
+#include "msd_vo/OdometryInfo.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
 
 #include <geometry_msgs/Pose.h>
 #include <gtest/gtest.h>
+#include <nav_msgs/Odometry.h>
 #include <ros/master.h>
 #include <ros/network.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -24,6 +27,7 @@
 #include <cstddef>
 #include <fstream>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -147,6 +151,45 @@ inline long procStatusKb(int pid, const std::string& field)
   }
   return -1;
 }
+
+/// What the node under test publishes on ~odometry and ~info, and what /rosout carries, in order of
+/// arrival; read the vectors with the mutex held.
+struct OutputRecorder
+{
+  std::mutex mutex;
+  std::vector<nav_msgs::Odometry> odometry;
+  std::vector<msd_vo::OdometryInfo> info;
+  std::vector<rosgraph_msgs::Log> log;
+  ros::Subscriber odometry_sub;
+  ros::Subscriber info_sub;
+  ros::Subscriber rosout_sub;
+
+  /// Subscribes to @p node's ~odometry and ~info and to /rosout, @p queue_size messages each.
+  void subscribe(ros::NodeHandle& nh, const std::string& node, uint32_t queue_size)
+  {
+    odometry_sub = nh.subscribe<nav_msgs::Odometry>(node + "/odometry", queue_size,
+                                                    [this](const nav_msgs::OdometryConstPtr& msg) {
+                                                      std::lock_guard<std::mutex> lock(mutex);
+                                                      odometry.push_back(*msg);
+                                                    });
+    info_sub = nh.subscribe<msd_vo::OdometryInfo>(node + "/info", queue_size,
+                                                  [this](const msd_vo::OdometryInfoConstPtr& msg) {
+                                                    std::lock_guard<std::mutex> lock(mutex);
+                                                    info.push_back(*msg);
+                                                  });
+    rosout_sub = nh.subscribe<rosgraph_msgs::Log>("/rosout", queue_size, [this](const rosgraph_msgs::LogConstPtr& msg) {
+      std::lock_guard<std::mutex> lock(mutex);
+      log.push_back(*msg);
+    });
+  }
+
+  void shutdown()
+  {
+    odometry_sub.shutdown();
+    info_sub.shutdown();
+    rosout_sub.shutdown();
+  }
+};
 
 /// The body of a rostest program's main(): the tests run while two threads serve the callbacks.
 inline int runTestsWithSpinner(int argc, char** argv, const std::string& node_name)
