@@ -1,4 +1,5 @@
-cmake_minimum_required(VERSION 3.10)
+# 3.16: Ubuntu 20.04 (ROS Noetic) ships it; Debian 11/12/13 ship 3.18/3.25/3.31.
+cmake_minimum_required(VERSION 3.16)
 project(msd_vo)
 
 # Release by default: every speed figure we quote is measured with it.
@@ -37,6 +38,24 @@ find_package(catkin REQUIRED COMPONENTS ${MSD_VO_ROS_COMPONENTS})
 # The kd-tree matcher uses FLANN as shipped in OpenCV (opencv2/flann): see circle_matcher.cpp
 # for why not the stand-alone libflann.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
+# SIFT (descriptor/type: sift, the descriptor study) is in features2d from OpenCV 4.4 on; before
+# that (Ubuntu 20.04 has 4.2) only in opencv_contrib's xfeatures2d, which Ubuntu ships as part of
+# libopencv-contrib-dev. Without either, the core is built without SIFT and refuses the type with
+# the reason (descriptor_extractor.h: siftAvailability()). MSD_VO_WITHOUT_SIFT=ON builds that
+# variant on purpose, to check it where OpenCV does have SIFT.
+option(MSD_VO_WITHOUT_SIFT "build without the SIFT descriptor even where OpenCV has it" OFF)
+set(MSD_VO_SIFT_SOURCE none)
+if(MSD_VO_WITHOUT_SIFT)
+  set(MSD_VO_SIFT_SOURCE disabled)
+elseif(OpenCV_VERSION VERSION_GREATER_EQUAL 4.4)
+  set(MSD_VO_SIFT_SOURCE features2d)
+else()
+  find_package(OpenCV QUIET COMPONENTS xfeatures2d)
+  if(OpenCV_xfeatures2d_FOUND OR TARGET opencv_xfeatures2d)
+    set(MSD_VO_SIFT_SOURCE xfeatures2d)
+  endif()
+endif()
+message(STATUS "msd_vo: OpenCV ${OpenCV_VERSION}, SIFT from: ${MSD_VO_SIFT_SOURCE}")
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Boost REQUIRED COMPONENTS program_options filesystem)
@@ -84,6 +103,14 @@ target_include_directories(msd_vo_core PUBLIC
 target_link_libraries(msd_vo_core PUBLIC
   opencv_core opencv_imgproc opencv_features2d opencv_flann Eigen3::Eigen Threads::Threads)
 target_link_options(msd_vo_core PRIVATE -Wl,--no-undefined)
+if(MSD_VO_SIFT_SOURCE STREQUAL "features2d")
+  target_compile_definitions(msd_vo_core PRIVATE MSD_VO_SIFT_FEATURES2D=1)
+elseif(MSD_VO_SIFT_SOURCE STREQUAL "xfeatures2d")
+  target_compile_definitions(msd_vo_core PRIVATE MSD_VO_SIFT_XFEATURES2D=1)
+  target_link_libraries(msd_vo_core PRIVATE opencv_xfeatures2d)
+elseif(MSD_VO_SIFT_SOURCE STREQUAL "disabled")
+  target_compile_definitions(msd_vo_core PRIVATE MSD_VO_SIFT_DISABLED=1)
+endif()
 
 # >>> core: detection + MSD descriptor (target_sources(msd_vo_core PRIVATE ...))
 target_sources(msd_vo_core PRIVATE
@@ -116,6 +143,7 @@ target_sources(msd_vo_core PRIVATE
 # the synthetic stereo town. Not ROS: it sees the core's StereoCamera only.
 add_library(msd_vo_dataset SHARED
   src/dataset/atomic_file.cpp
+  src/dataset/number_text.cpp
   src/dataset/pose_file.cpp
   src/dataset/kitti_sequence.cpp
   src/dataset/synthetic_world.cpp
@@ -280,6 +308,9 @@ if(CATKIN_ENABLE_TESTING)
   # every descriptor's contract, known values, and the pipeline with each on a synthetic drive (dataset layer)
   catkin_add_gtest(test_descriptors test/core/test_descriptors.cpp)
   target_link_libraries(test_descriptors msd_vo_core msd_vo_dataset)
+  if(MSD_VO_WITHOUT_SIFT)
+    target_compile_definitions(test_descriptors PRIVATE MSD_VO_TEST_SIFT_DISABLED_ON_PURPOSE=1)
+  endif()
   # <<< tests: core detection + MSD descriptor
 
   # >>> tests: core motion estimation
@@ -313,11 +344,18 @@ if(CATKIN_ENABLE_TESTING)
     MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>")
   # <<< tests: core matching + pipeline
 
+  # >>> tests: scripts
+  # The shell checks of test/scripts (package.xml's rosdep keys against scripts/common.sh, ...).
+  catkin_add_gtest(test_scripts test/scripts/test_scripts.cpp)
+  target_compile_definitions(test_scripts PRIVATE MSD_VO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  # <<< tests: scripts
+
   # >>> tests: dataset
   # The real-data tests read MSD_VO_DATA and skip without it.
   catkin_add_gtest(msd_vo_dataset_test
     test/dataset/dataset_test_main.cpp
     test/dataset/test_kitti_sequence.cpp
+    test/dataset/test_number_text.cpp
     test/dataset/test_pose_file.cpp
     test/dataset/test_synthetic_world.cpp
     test/dataset/test_synthetic_sequence.cpp
@@ -340,7 +378,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_descriptor_benchmark test/tools/test_descriptor_benchmark.cpp)
   if(TARGET test_descriptor_benchmark)
     add_dependencies(test_descriptor_benchmark descriptor_benchmark make_synthetic_sequence)
-    target_link_libraries(test_descriptor_benchmark opencv_imgcodecs)
+    target_link_libraries(test_descriptor_benchmark msd_vo_core opencv_imgcodecs)
     target_compile_definitions(test_descriptor_benchmark PRIVATE
       MSD_VO_DESCRIPTOR_BENCHMARK="$<TARGET_FILE:descriptor_benchmark>"
       MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>")

@@ -35,16 +35,28 @@
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
+  <!-- program_options (the offline programs), filesystem (through rosbag) -->
+  <depend>boost</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
 
+  <!-- launch/, the demo and the rviz configs -->
+  <exec_depend>roslaunch</exec_depend>
+  <exec_depend>rosout</exec_depend>
+  <exec_depend>rosbash</exec_depend>
   <exec_depend>rviz</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>rostopic</test_depend>
+  <test_depend>rosservice</test_depend>
+  <test_depend>rosnode</test_depend>
+  <test_depend>rosmsg</test_depend>
+  <test_depend>rosparam</test_depend>
+  <test_depend>topic_tools</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelets.xml"/>

@@ -636,6 +636,8 @@ Tables makeTables(const StudyOptions& options, const msd_vo::KittiSequence& sequ
          << config.frames << ',' << config.correct << ',' << config.counted << ',' << options.tolerance_px << '\n';
   }
   md1 << "\n" << out.summary << "\n" << precisionRule(options.tolerance_px, retimed) << "\n";
+  if (!msd_vo::siftUnavailableReason().empty())
+    md1 << "\nSIFT is left out: " << msd_vo::siftUnavailableReason() << ".\n";
   out.table1_md = md1.str();
   out.table1_csv = csv1.str();
 
@@ -724,6 +726,8 @@ std::vector<msd_vo::DescriptorType> parseDescriptorList(const std::string& list)
     }
     if (std::find(types.begin(), types.end(), type) != types.end())
       throw std::invalid_argument("--descriptors names '" + name + "' twice");
+    if (type == msd_vo::DescriptorType::Sift && !msd_vo::siftUnavailableReason().empty())
+      throw std::invalid_argument("--descriptors: sift: " + msd_vo::siftUnavailableReason());
     types.push_back(type);
   }
   if (types.empty())
@@ -736,7 +740,10 @@ std::vector<msd_vo::DescriptorType> parseDescriptorList(const std::string& list)
 int main(int argc, char** argv)
 {
   StudyOptions options;
-  std::string descriptor_list = "msd,gsurf,surf,sift,orb";
+  // All five; SIFT only where this build has it (Table I then says why its row is missing).
+  std::string descriptor_list;
+  for (const msd_vo::DescriptorType type : msd_vo::availableDescriptorTypes())
+    descriptor_list += (descriptor_list.empty() ? "" : ",") + msd_vo::toString(type);
   std::string config;
   std::vector<std::string> overrides;
   po::options_description visible(

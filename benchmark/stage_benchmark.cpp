@@ -144,6 +144,11 @@ void BM_DescribeSurf(benchmark::State& state)
 
 void BM_DescribeSift(benchmark::State& state)
 {
+  if (!msd_vo::siftUnavailableReason().empty())
+  {
+    state.SkipWithError(msd_vo::siftUnavailableReason().c_str());
+    return;
+  }
   describe(state, msd_vo::DescriptorType::Sift);
 }
 

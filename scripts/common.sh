@@ -17,26 +17,63 @@ as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
 }
 
-# Debian 12 packages (Debian's own ROS 1). Keep in sync with package.xml.
-DEBIAN_PACKAGES=(
-  g++ cmake make pkg-config
-  catkin python3-catkin-pkg python3-rospkg ros-environment ros-cmake-modules
-  libroscpp-dev rosout python3-roslaunch rosbash rospack-tools
-  python3-rostopic python3-rosservice python3-rosnode python3-rosmsg python3-rosparam
-  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-std-srvs python3-tf2-msgs
-  libnodeletlib-dev libnodelet-dev libnodeletlib-tools pluginlib-dev
-  libtf2-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev
-  libcv-bridge-dev libimage-transport-dev libimage-geometry-dev libmessage-filters-dev
-  libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libstd-srvs-dev
-  ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-std-srvs
-  ros-message-generation ros-message-runtime
-  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
-  librosbag-dev python3-rosbag topic-tools librostest-dev python3-rostest
-  libopencv-dev libeigen3-dev libyaml-cpp-dev
-  libboost-program-options-dev libboost-filesystem-dev
-  libgtest-dev libbenchmark-dev
-  rviz xvfb x11-apps imagemagick
+# Every rosdep key of package.xml and the Debian packages (Debian 11, 12 and 13: Debian's own
+# ROS 1) that provide it. test/scripts/test_dependency_keys.sh checks that these keys are exactly
+# those of package.xml. On Ubuntu + Noetic, rosdep resolves the same keys from package.xml.
+ROSDEP_KEYS_TO_DEBIAN=(
+  "catkin=catkin python3-catkin-pkg ros-environment"
+  "roscpp=libroscpp-dev"
+  "nodelet=libnodeletlib-dev libnodelet-dev libnodeletlib-tools"
+  "pluginlib=pluginlib-dev"
+  "tf2=libtf2-dev"
+  "tf2_ros=libtf2-ros-dev"
+  "tf2_eigen=libtf2-eigen-dev"
+  "tf2_geometry_msgs=libtf2-geometry-msgs-dev"
+  "tf2_msgs=python3-tf2-msgs"
+  "cv_bridge=libcv-bridge-dev"
+  "image_transport=libimage-transport-dev"
+  "image_geometry=libimage-geometry-dev"
+  "message_filters=libmessage-filters-dev"
+  "sensor_msgs=libsensor-msgs-dev ros-sensor-msgs python3-sensor-msgs"
+  "nav_msgs=libnav-msgs-dev ros-nav-msgs python3-nav-msgs"
+  "geometry_msgs=libgeometry-msgs-dev ros-geometry-msgs python3-geometry-msgs"
+  "std_msgs=ros-std-msgs python3-std-msgs"
+  "std_srvs=libstd-srvs-dev ros-std-srvs python3-std-srvs"
+  "rosbag=librosbag-dev python3-rosbag"
+  "dynamic_reconfigure=libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure"
+  "message_generation=ros-message-generation"
+  "message_runtime=ros-message-runtime"
+  "libopencv-dev=libopencv-dev"
+  "eigen=libeigen3-dev"
+  "yaml-cpp=libyaml-cpp-dev"
+  "boost=libboost-program-options-dev libboost-filesystem-dev"
+  "rviz=rviz"
+  "roslaunch=python3-roslaunch"
+  "rosout=rosout"
+  "rosbash=rosbash rospack-tools"
+  "rostest=librostest-dev python3-rostest"
+  "rosunit=python3-rosunit"
+  "rostopic=python3-rostopic"
+  "rosservice=python3-rosservice"
+  "rosnode=python3-rosnode"
+  "rosmsg=python3-rosmsg"
+  "rosparam=python3-rosparam"
+  "topic_tools=topic-tools"
+  "gtest=libgtest-dev"
 )
+# Not in package.xml: the compiler and build tools (a ROS install has them), Google Benchmark
+# (optional: stage_benchmark is skipped without it), and what run_demo --screenshot uses to
+# photograph rviz headless (Xvfb, xwd, ImageMagick's convert).
+TOOL_PACKAGES=(g++ cmake make pkg-config ros-cmake-modules libbenchmark-dev xvfb x11-apps imagemagick)
+
+# The Debian packages of every key, then the tools.
+debian_packages() {
+  local entry
+  for entry in "${ROSDEP_KEYS_TO_DEBIAN[@]}"; do
+    printf '%s\n' ${entry#*=}
+  done
+  printf '%s\n' "${TOOL_PACKAGES[@]}"
+}
 
 install_dependencies() {
   if [ -n "${MSD_VO_SKIP_INSTALL:-}" ]; then
@@ -46,11 +83,13 @@ install_dependencies() {
   if [ -f /etc/debian_version ] && ! ls /opt/ros/*/setup.bash >/dev/null 2>&1; then
     local missing=()
     local pkg
-    for pkg in "${DEBIAN_PACKAGES[@]}"; do
+    local packages
+    mapfile -t packages < <(debian_packages)
+    for pkg in "${packages[@]}"; do
       dpkg-query -W -f='${Status}' "${pkg}" 2>/dev/null | grep -q "install ok installed" || missing+=("${pkg}")
     done
     if [ "${#missing[@]}" -eq 0 ]; then
-      say "all ${#DEBIAN_PACKAGES[@]} Debian packages are installed"
+      say "all ${#packages[@]} Debian packages are installed"
       return
     fi
     say "installing ${#missing[@]} missing Debian packages: ${missing[*]}"
@@ -64,9 +103,10 @@ install_dependencies() {
     set +u; source "${setup}"; set -u
     if ! [ -d /etc/ros/rosdep/sources.list.d ]; then as_root rosdep init; fi
     rosdep update
-    rosdep install --from-paths "${MSD_VO_ROOT}" --ignore-src -y -r
-    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libbenchmark-dev xvfb x11-apps imagemagick
+    # Exactly the keys of package.xml; a key rosdep cannot resolve fails here (no -r).
+    rosdep install --from-paths "${MSD_VO_ROOT}" --ignore-src -y
+    as_root apt-get update -qq
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${TOOL_PACKAGES[@]}"
   fi
 }
 
@@ -106,6 +146,19 @@ build_package() {
   say "building msd_vo (${build_type}) in ${MSD_VO_WS}"
   (cd "${MSD_VO_WS}" && catkin_make -DCMAKE_BUILD_TYPE="${build_type}" -j2 "$@")
   set +u; source "${MSD_VO_WS}/devel/setup.bash"; set -u
+}
+
+# roslaunch and rostest reach their own XML-RPC servers under the machine's name; where that name
+# does not resolve (a container or chroot whose /etc/hosts lacks it) every launch fails with
+# "Unable to contact my own server". Say so, and use localhost for this run instead.
+ensure_resolvable_ros_hostname() {
+  if [ -n "${ROS_HOSTNAME:-}" ] || [ -n "${ROS_IP:-}" ]; then return; fi
+  local name
+  name="$(hostname 2>/dev/null || true)"
+  if [ -n "${name}" ] && getent hosts "${name}" >/dev/null 2>&1; then return; fi
+  say "the machine's name '${name}' does not resolve, so roslaunch could not reach its own server;" \
+    "using ROS_HOSTNAME=localhost for this run (to fix it for good: add '127.0.1.1 ${name}' to /etc/hosts)"
+  export ROS_HOSTNAME=localhost
 }
 
 # MSD_VO_DATA (the real data with ground truth) defaults to ../shared/data next to the repo when

@@ -29,6 +29,17 @@ std::string validNames()
 
 }  // namespace
 
+std::vector<DescriptorType> availableDescriptorTypes()
+{
+  std::vector<DescriptorType> types;
+  for (const DescriptorType type : kAllTypes)
+  {
+    if (type != DescriptorType::Sift || siftUnavailableReason().empty())
+      types.push_back(type);
+  }
+  return types;
+}
+
 std::string toString(DescriptorType type)
 {
   switch (type)
@@ -74,6 +85,12 @@ std::string DescriptorParams::validate() const
   catch (const std::invalid_argument& e)
   {
     return e.what();
+  }
+  if (type == toString(DescriptorType::Sift))
+  {
+    const std::string no_sift = siftUnavailableReason();
+    if (!no_sift.empty())
+      return "descriptor/type = sift: " + no_sift;
   }
   // MSD's fields are checked whatever the type, so a bad value in the file is reported even while
   // another descriptor is selected; patch_size likewise.

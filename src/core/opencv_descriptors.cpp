@@ -1,7 +1,14 @@
 #include "msd_vo/core/opencv_descriptors.h"
 
+#include "msd_vo/core/descriptor_extractor.h"
+
+#if defined(MSD_VO_SIFT_XFEATURES2D)
+#include <opencv2/xfeatures2d.hpp>
+#endif
+
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <utility>
 
 namespace msd_vo
@@ -62,9 +69,39 @@ bool OpenCvDescriptor::computeInside(const std::vector<cv::KeyPoint>& keypoints)
   return true;
 }
 
+std::string siftUnavailableReason()
+{
+#if defined(MSD_VO_SIFT_FEATURES2D) || defined(MSD_VO_SIFT_XFEATURES2D)
+  return "";
+#elif defined(MSD_VO_SIFT_DISABLED)
+  return "this msd_vo was built without SIFT on purpose (CMake option MSD_VO_WITHOUT_SIFT=ON); "
+         "use msd, gsurf, surf or orb";
+#else
+  return "this msd_vo was built with OpenCV " CV_VERSION ", which has SIFT only from 4.4 on or in "
+         "opencv_contrib's xfeatures2d module (Ubuntu: libopencv-contrib-dev, then rebuild); "
+         "use msd, gsurf, surf or orb";
+#endif
+}
+
+namespace
+{
+
 // cv::SIFT::create(nfeatures, nOctaveLayers): 1 layer keeps the unused pyramid smallest (see the header).
+cv::Ptr<cv::Feature2D> makeSift()
+{
+#if defined(MSD_VO_SIFT_FEATURES2D)
+  return cv::SIFT::create(0, 1);
+#elif defined(MSD_VO_SIFT_XFEATURES2D)
+  return cv::xfeatures2d::SIFT::create(0, 1);
+#else
+  throw std::invalid_argument("descriptor/type = sift: " + siftUnavailableReason());
+#endif
+}
+
+}  // namespace
+
 SiftDescriptor::SiftDescriptor(int patch_size)
-  : OpenCvDescriptor(cv::SIFT::create(0, 1), patch_size / 6.0f, patch_size / 2 + 1)
+  : OpenCvDescriptor(makeSift(), patch_size / 6.0f, patch_size / 2 + 1)
 {
 }
 

@@ -1,8 +1,8 @@
 #include "msd_vo/dataset/pose_file.h"
 
 #include "msd_vo/dataset/atomic_file.h"
+#include "msd_vo/dataset/number_text.h"
 
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -22,15 +22,6 @@ constexpr double kRotationTolerance = 1e-4;
 bool isBlank(const std::string& line)
 {
   return line.find_first_not_of(" \t") == std::string::npos;
-}
-
-void appendNumber(std::string& out, double value)
-{
-  // std::to_chars without a precision gives the shortest text that reads back
-  // to the same double, and unlike printf it ignores the C locale.
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::scientific);
-  out.append(buffer, result.ptr);
 }
 
 }  // namespace
@@ -77,17 +68,8 @@ std::vector<double> parseNumbers(const std::string& text, const std::string& whe
     }
     const char* first = text.data() + position;
     const char* last = text.data() + end;
-    // from_chars rejects a leading '+', which printf("%+e") and some tools write.
-    const char* number = (*first == '+' && last - first > 1) ? first + 1 : first;
     double value = 0.0;
-    const auto result = std::from_chars(number, last, value);
-    if (result.ec == std::errc::result_out_of_range)
-    {
-      // Underflow to a denormal or zero is harmless (the KITTI raw ground truth
-      // holds 4.97e-60); overflow is reported as not finite by the callers.
-      value = std::strtod(std::string(number, last).c_str(), nullptr);
-    }
-    else if (result.ec != std::errc() || result.ptr != last)
+    if (!parseDouble(first, last, value))
     {
       throw std::runtime_error(where + ": '" + std::string(first, last) + "' is not a number");
     }
@@ -163,7 +145,7 @@ void writePoseFile(const std::string& path, const std::vector<Eigen::Isometry3d>
       {
         line.push_back(' ');
       }
-      appendNumber(line, matrix(k / 4, k % 4));
+      appendShortestScientific(line, matrix(k / 4, k % 4));
     }
     line.push_back('\n');
     file.stream() << line;

@@ -2,6 +2,7 @@
 
 #include "msd_vo/dataset/atomic_file.h"
 #include "msd_vo/dataset/kitti_sequence.h"
+#include "msd_vo/dataset/number_text.h"
 #include "msd_vo/dataset/pose_file.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -9,7 +10,6 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -149,14 +149,6 @@ struct Wobble
     return 0.65 * std::sin(k1 * s + phase1) + 0.35 * std::sin(k2 * s + phase2);
   }
 };
-
-void appendScientific(std::string& out, double value, int precision)
-{
-  char buffer[64];
-  const auto result =
-      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::scientific, precision);
-  out.append(buffer, result.ptr);
-}
 
 std::string projectionLine(const char* name, const StereoCamera& camera, double tx)
 {

@@ -22,6 +22,7 @@
 #include <iostream>
 #include <stdexcept>
 #include <string>
+#include <algorithm>
 #include <vector>
 
 namespace msd_vo
@@ -29,8 +30,15 @@ namespace msd_vo
 namespace
 {
 
-const DescriptorType kTypes[] = { DescriptorType::Msd, DescriptorType::GSurf, DescriptorType::Surf,
-                                  DescriptorType::Sift, DescriptorType::Orb };
+const DescriptorType kAllTypes[] = { DescriptorType::Msd, DescriptorType::GSurf, DescriptorType::Surf,
+                                     DescriptorType::Sift, DescriptorType::Orb };
+/// What this build can make: all five, or all but SIFT where OpenCV has none (see SiftAvailability).
+const std::vector<DescriptorType> kTypes = availableDescriptorTypes();
+
+bool available(DescriptorType type)
+{
+  return std::find(kTypes.begin(), kTypes.end(), type) != kTypes.end();
+}
 
 std::unique_ptr<DescriptorExtractor> make(DescriptorType type)
 {
@@ -79,7 +87,7 @@ bool isZeroRow(const cv::Mat& descriptors, int row)
 
 TEST(DescriptorParams, NamesRoundTripAndBadNamesAreListed)
 {
-  for (const DescriptorType type : kTypes)
+  for (const DescriptorType type : kAllTypes)
     EXPECT_EQ(descriptorTypeFromString(toString(type)), type);
   EXPECT_EQ(toString(DescriptorType::GSurf), "gsurf");
   try
@@ -128,6 +136,8 @@ TEST(DescriptorExtractor, FactoryMakesEachTypeWithItsContract)
                                 { DescriptorType::Orb, "ORB", 32, CV_8U, cv::NORM_HAMMING } };
   for (const Expected& e : expected)
   {
+    if (!available(e.type))
+      continue;
     const auto extractor = make(e.type);
     EXPECT_EQ(extractor->name(), e.name);
     EXPECT_EQ(extractor->dimension(), e.dimension) << e.name;
@@ -232,6 +242,8 @@ TEST(DescriptorExtractor, FloatDescriptorsAreUnitLength)
   for (const DescriptorType type : { DescriptorType::Msd, DescriptorType::GSurf, DescriptorType::Surf,
                                      DescriptorType::Sift })
   {
+    if (!available(type))
+      continue;
     const auto extractor = make(type);
     const cv::Mat d = describe(*extractor, flat, grid(30, 30, 30, 30, 1));
     EXPECT_EQ(cv::countNonZero(d), 0) << extractor->name();
@@ -421,8 +433,44 @@ TEST(SurfDescriptor, MatchesAPerPixelReference)
   }
 }
 
+// SIFT must not vanish from a platform whose OpenCV has it: the expectation comes from the OpenCV
+// headers this test is compiled against, independently of the CMake logic that builds the core.
+TEST(SiftDescriptor, AvailableExactlyWhereOpenCvHasIt)
+{
+#if defined(MSD_VO_TEST_SIFT_DISABLED_ON_PURPOSE)
+  const bool expected = false;
+  const char* why = "built with MSD_VO_WITHOUT_SIFT=ON";
+#elif CV_VERSION_MAJOR > 4 || (CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR >= 4)
+  const bool expected = true;
+  const char* why = "OpenCV " CV_VERSION " has cv::SIFT in features2d";
+#elif __has_include(<opencv2/xfeatures2d.hpp>)
+  const bool expected = true;
+  const char* why = "OpenCV " CV_VERSION " has opencv_contrib's xfeatures2d";
+#else
+  const bool expected = false;
+  const char* why = "OpenCV " CV_VERSION " has no SIFT";
+#endif
+  EXPECT_EQ(siftUnavailableReason().empty(), expected) << why << "; core says: '" << siftUnavailableReason() << "'";
+  EXPECT_EQ(available(DescriptorType::Sift), expected) << why;
+  DescriptorParams params;
+  params.type = "sift";
+  if (expected)
+  {
+    EXPECT_EQ(params.validate(), "") << why;
+    EXPECT_EQ(make(DescriptorType::Sift)->name(), "SIFT");
+  }
+  else
+  {
+    EXPECT_EQ(params.validate().rfind("descriptor/type = sift: this msd_vo was built ", 0), 0u) << params.validate();
+    EXPECT_THROW(makeDescriptorExtractor(params), std::invalid_argument);
+    EXPECT_THROW(SiftDescriptor(25), std::invalid_argument);
+  }
+}
+
 TEST(SiftDescriptor, KeypointSizeMakesThe4x4GridThePatch)
 {
+  if (!available(DescriptorType::Sift))
+    GTEST_SKIP() << siftUnavailableReason();
   // OpenCV's grid is 4 cells of 3 * size / 2 px: 6 * size = 25 px.
   SiftDescriptor sift(25);
   EXPECT_FLOAT_EQ(6.0f * sift.keypointSize(), 25.0f);

@@ -5,6 +5,8 @@
 
 #include "program_test.h"
 
+#include "msd_vo/core/descriptor_extractor.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -173,8 +175,10 @@ TEST_F(DescriptorBenchmarkProgram, WritesTheTablesAndThePlot)
 
   // Table I: one row per descriptor in the order asked, AP a fraction, times and errors finite.
   const auto table1 = readCsv(out + "/table1.csv");
-  ASSERT_EQ(table1.size(), 5u);
-  const std::vector<std::string> types = { "msd", "gsurf", "surf", "sift", "orb" };
+  std::vector<std::string> types;
+  for (const msd_vo::DescriptorType type : msd_vo::availableDescriptorTypes())
+    types.push_back(msd_vo::toString(type));
+  ASSERT_EQ(table1.size(), types.size());
   for (std::size_t i = 0; i < table1.size(); ++i)
   {
     const auto& row = table1[i];

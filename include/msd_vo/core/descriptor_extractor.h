@@ -26,6 +26,16 @@ enum class DescriptorType
 std::string toString(DescriptorType type);
 
 /**
+ * @brief Whether this build has SIFT: OpenCV >= 4.4 (features2d) or opencv_contrib's xfeatures2d
+ *        (OpenCV 4.2 on Ubuntu 20.04) provides it; CMake decides (MSD_VO_SIFT_SOURCE).
+ * @return empty when SIFT is available, otherwise a sentence saying why not and what to do
+ */
+std::string siftUnavailableReason();
+
+/// @brief The descriptor types this build can make, in the order msd, gsurf, surf, sift, orb.
+std::vector<DescriptorType> availableDescriptorTypes();
+
+/**
  * @brief Inverse of toString().
  * @throws std::invalid_argument naming @p name and listing the valid names
  */
@@ -50,7 +60,8 @@ struct DescriptorParams
   /**
    * @brief Checks the type name, the MSD fields and patch_size (all of them, whichever type is chosen).
    * @return empty when valid, otherwise a sentence naming the parameter, e.g.
-   *         "descriptor/type = x: must be one of msd, gsurf, surf, sift, orb"
+   *         "descriptor/type = x: must be one of msd, gsurf, surf, sift, orb"; "sift" is refused
+   *         with siftUnavailableReason() in a build without SIFT
    */
   std::string validate() const;
 

@@ -85,6 +85,7 @@ class SiftDescriptor : public OpenCvDescriptor
 {
 public:
   /// @param patch_size side of the descriptor grid [px], odd, >= 5
+  /// @throws std::invalid_argument with siftUnavailableReason() in a build without SIFT
   explicit SiftDescriptor(int patch_size = 25);
 
   std::string name() const override

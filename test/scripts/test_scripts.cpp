@@ -1,0 +1,57 @@
+// Runs the repository's shell checks (test/scripts/*.sh) as gtests, so that catkin's run_tests
+// counts them: each script prints one line per check and exits non-zero when one fails.
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+namespace
+{
+
+struct ScriptRun
+{
+  int code = -1;
+  std::string output;
+};
+
+ScriptRun runScript(const std::string& name)
+{
+  const std::string command =
+      "PATH=/usr/bin:$PATH bash '" MSD_VO_SOURCE_DIR "/test/scripts/" + name + "' 2>&1";
+  ScriptRun run;
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  if (!pipe)
+  {
+    run.output = "popen failed for " + command;
+    return run;
+  }
+  std::array<char, 4096> buffer{};
+  std::size_t read = 0;
+  while ((read = std::fread(buffer.data(), 1, buffer.size(), pipe.get())) > 0)
+    run.output.append(buffer.data(), read);
+  const int status = pclose(pipe.release());
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+TEST(Scripts, RosdepKeysOfPackageXmlAreTheDebianInstallList)
+{
+  const ScriptRun run = runScript("test_dependency_keys.sh");
+  std::cout << run.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("OK: "), std::string::npos) << run.output;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
