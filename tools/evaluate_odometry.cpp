@@ -76,7 +76,8 @@ void writePlot(const std::string& path, const cv::Mat& image)
 }
 }  // namespace
 
-int main(int argc, char** argv)
+/// The program; main() installs the signal handlers first.
+static int run(int argc, char** argv)
 {
   std::string ground_truth_path;
   std::string estimate_path;
@@ -154,9 +155,6 @@ int main(int argc, char** argv)
     return 2;
   }
 
-  // SIGINT / SIGTERM: checked before the plot is written, so that an interrupted run writes
-  // nothing instead of being killed while the temporary PNG is open.
-  msd_vo::tools::installInterruptHandlers();
   try
   {
     const std::vector<Eigen::Isometry3d> ground_truth = readTrajectory(ground_truth_path);
@@ -215,6 +213,14 @@ int main(int argc, char** argv)
   catch (const std::exception& error)
   {
     std::cerr << "error: " << error.what() << "\n";
-    return msd_vo::tools::errorExitStatus();
+    return 1;  // 130 / 143 instead when a signal came first: see main()
   }
+}
+
+int main(int argc, char** argv)
+{
+  // First of all, so that a Ctrl-C or SIGTERM at any moment of the run (option parsing and opening
+  // the input included) gives 130 / 143 and no output; the work polls the flag where it can stop.
+  msd_vo::tools::installInterruptHandlers();
+  return msd_vo::tools::finalExitStatus(run(argc, argv));
 }

@@ -6,6 +6,7 @@
 #define MSD_VO_TOOLS_INTERRUPTION_H
 
 #include <csignal>
+#include <cstdio>
 
 namespace msd_vo
 {
@@ -39,17 +40,27 @@ inline int interruptedExitStatus()
   return 128 + g_interrupt_signal;
 }
 
-/// @return the exit status after an error: interruptedExitStatus() when a signal came first (the
-///         error may be its consequence), otherwise 1.
-inline int errorExitStatus()
-{
-  return g_interrupt_signal ? interruptedExitStatus() : 1;
-}
-
 /// @return "SIGINT" or "SIGTERM", for messages.
 inline const char* interruptName()
 {
   return g_interrupt_signal == SIGINT ? "SIGINT" : "SIGTERM";
+}
+
+/**
+ * @brief The exit status of a program whose whole run (option parsing and opening the input
+ *        included) came after installInterruptHandlers(), the first statement of its main().
+ *
+ * A run that failed after a signal came (a bad argument, an input that could not be read, an
+ * early return) did not write its output: it exits 130 / 143 with a message saying so, as one
+ * stopped in its main loop does (those print their own message and return interruptedExitStatus()).
+ * A run that finished (0) stays 0: its output is complete.
+ */
+inline int finalExitStatus(int status)
+{
+  if (g_interrupt_signal == 0 || status == 0 || status == interruptedExitStatus())
+    return status;
+  std::fprintf(stderr, "error: interrupted by %s: nothing written\n", interruptName());
+  return interruptedExitStatus();
 }
 
 }  // namespace tools

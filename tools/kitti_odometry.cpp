@@ -107,7 +107,8 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
 
 }  // namespace
 
-int main(int argc, char** argv)
+/// The program; main() installs the signal handlers first.
+static int run(int argc, char** argv)
 {
   std::string sequence_dir;
   std::string output;
@@ -187,9 +188,6 @@ int main(int argc, char** argv)
   const bool progress = !vm.count("quiet");
   const bool interactive = progress && isatty(STDERR_FILENO);
 
-  // SIGINT / SIGTERM (Ctrl-C, kill): the frame loop polls the flag and stops before anything is
-  // written, so an interrupted run leaves no output (the stats temporary is removed on unwinding).
-  msd_vo::tools::installInterruptHandlers();
   try
   {
     const msd_vo::KittiSequence sequence(sequence_dir);
@@ -301,4 +299,12 @@ int main(int argc, char** argv)
     return 1;
   }
   return 0;
+}
+
+int main(int argc, char** argv)
+{
+  // First of all, so that a Ctrl-C or SIGTERM at any moment of the run (option parsing and opening
+  // the input included) gives 130 / 143 and no output; the work polls the flag where it can stop.
+  msd_vo::tools::installInterruptHandlers();
+  return msd_vo::tools::finalExitStatus(run(argc, argv));
 }

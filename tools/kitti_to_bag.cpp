@@ -40,6 +40,12 @@ namespace po = boost::program_options;
 namespace
 {
 
+/// Thrown by the frame loop when SIGINT / SIGTERM came: the temporary bag is removed on unwinding.
+struct Interrupted : std::runtime_error
+{
+  using std::runtime_error::runtime_error;
+};
+
 /// What goes into the bag; filled from the command line.
 struct BagOptions
 {
@@ -299,7 +305,7 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
   {
     if (msd_vo::tools::interruptSignal())
     {
-      throw std::runtime_error("interrupted at frame " + std::to_string(i) + ": " + output + " not written");
+      throw Interrupted("interrupted at frame " + std::to_string(i) + ": " + output + " not written");
     }
     sequence.readFrame(i, left, right);
     // Start + duration keeps the stamps exact to the nanosecond (one rounding, not two).
@@ -367,7 +373,8 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
 
 }  // namespace
 
-int main(int argc, char** argv)
+/// The program; main() installs the signal handlers first.
+static int run(int argc, char** argv)
 {
   BagOptions options;
   std::string sequence_dir;
@@ -446,9 +453,6 @@ int main(int argc, char** argv)
     return 2;
   }
 
-  // SIGINT / SIGTERM: the frame loop polls the flag so that the temporary
-  // bag is removed on Ctrl-C, and the program exits with 128 + the number (130, 143) like a shell.
-  msd_vo::tools::installInterruptHandlers();
   try
   {
     const msd_vo::KittiSequence sequence(sequence_dir);
@@ -484,10 +488,23 @@ int main(int argc, char** argv)
       }
     }
   }
+  catch (const Interrupted& e)
+  {
+    std::cerr << "error: " << e.what() << "\n";
+    return msd_vo::tools::interruptedExitStatus();
+  }
   catch (const std::exception& e)
   {
     std::cerr << "error: " << e.what() << "\n";
-    return msd_vo::tools::errorExitStatus();
+    return 1;  // 130 / 143 instead when a signal came first: see main()
   }
   return 0;
+}
+
+int main(int argc, char** argv)
+{
+  // First of all, so that a Ctrl-C or SIGTERM at any moment of the run (option parsing and opening
+  // the input included) gives 130 / 143 and no output; the work polls the flag where it can stop.
+  msd_vo::tools::installInterruptHandlers();
+  return msd_vo::tools::finalExitStatus(run(argc, argv));
 }

@@ -51,7 +51,8 @@ void printUsage(std::ostream& out, const po::options_description& options)
 
 }  // namespace
 
-int main(int argc, char** argv)
+/// The program; main() installs the signal handlers first.
+static int run(int argc, char** argv)
 {
   msd_vo::SyntheticSequenceOptions options;
   std::string output;
@@ -136,7 +137,6 @@ int main(int argc, char** argv)
   // SIGINT / SIGTERM: the progress callback polls the flag after each frame and stops the run.
   // calib.txt and times.txt are written after the last image, so the folder left behind is not a
   // readable sequence (KittiSequence rejects it), never one that looks complete.
-  msd_vo::tools::installInterruptHandlers();
   try
   {
     std::size_t last_tenth = 0;
@@ -211,4 +211,12 @@ int main(int argc, char** argv)
     return 1;
   }
   return 0;
+}
+
+int main(int argc, char** argv)
+{
+  // First of all, so that a Ctrl-C or SIGTERM at any moment of the run (option parsing and opening
+  // the input included) gives 130 / 143 and no output; the work polls the flag where it can stop.
+  msd_vo::tools::installInterruptHandlers();
+  return msd_vo::tools::finalExitStatus(run(argc, argv));
 }

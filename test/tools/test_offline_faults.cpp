@@ -312,38 +312,134 @@ TEST_F(OfflineFaults, InvalidParametersExitTwoNamingThem)
 /// What became of a program that got a signal in the middle of its run.
 struct Interrupted
 {
-  int code = 0;          ///< exit code, -signal when the signal killed it
-  std::string err;       ///< its stderr
-  double seconds = 0.0;  ///< from the start to its end [s]
+  int code = 0;                ///< exit code, -signal when the signal killed it
+  std::string err;             ///< its stderr
+  double seconds = 0.0;        ///< from the start to its end [s]
+  double after_signal = 0.0;   ///< from the signal to its end [s]
 };
 
-/// Starts @p program, sends it @p signal_number after @p delay_ms and waits for it.
-Interrupted interrupt(const std::string& program, const std::vector<std::string>& arguments, const std::string& work,
-                      int delay_ms, int signal_number)
+/// How long a program may take to show that it is inside the work to interrupt: generous, for a
+/// sanitizer build on a loaded 2-core machine (a normal build needs well under a second).
+constexpr std::chrono::seconds kStartDeadline(120);
+
+/// Kills @p child (SIGKILL) and reaps it: for a test that gives up on it.
+void killAndReap(const Child& child)
+{
+  ::kill(child.pid, SIGKILL);
+  wait(child);
+}
+
+/**
+ * Starts @p program, waits until its stderr shows @p marker (a progress line: the program is inside
+ * the work the test means to interrupt, whatever the machine's speed), then sends @p signal_number
+ * and waits for the program. Fails the test, naming the marker, when it does not come within
+ * kStartDeadline or the program ends before it.
+ */
+Interrupted interruptWhenShown(const std::string& program, const std::vector<std::string>& arguments,
+                               const std::string& work, const std::string& marker, int signal_number)
 {
   Interrupted result;
+  result.code = -1000;
   const auto started = std::chrono::steady_clock::now();
   const Child child = start(program, arguments, work);
   if (child.pid <= 0)
   {
     ADD_FAILURE() << "could not start " << program;
-    result.code = -1000;
     return result;
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+  while (readText(child.err).find(marker) == std::string::npos)
+  {
+    int status = 0;
+    if (::waitpid(child.pid, &status, WNOHANG) == child.pid)
+    {
+      ADD_FAILURE() << program << " ended (status " << status << ") before it printed '" << marker
+                    << "': " << readText(child.err);
+      return result;
+    }
+    if (std::chrono::steady_clock::now() - started > kStartDeadline)
+    {
+      killAndReap(child);
+      ADD_FAILURE() << program << " did not print '" << marker << "' on stderr within " << kStartDeadline.count()
+                    << " s: " << readText(child.err);
+      return result;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const auto signalled = std::chrono::steady_clock::now();
   ::kill(child.pid, signal_number);
   result.code = wait(child);
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const auto ended = std::chrono::steady_clock::now();
+  result.seconds = std::chrono::duration<double>(ended - started).count();
+  result.after_signal = std::chrono::duration<double>(ended - signalled).count();
   result.err = readText(child.err);
   return result;
 }
 
-/// Starts kitti_odometry on a long sequence, sends @p signal_number after about a second.
+/**
+ * Makes @p fifo (a named pipe in place of an input file), starts @p program, waits until the program
+ * has opened the pipe to read (a non-blocking open for writing succeeds only then), sends
+ * @p signal_number while the program waits for the file's contents, then closes the pipe (the
+ * program sees an empty file) and waits for it.
+ */
+Interrupted interruptWhileReading(const std::string& program, const std::vector<std::string>& arguments,
+                                  const std::string& work, const std::string& fifo, int signal_number)
+{
+  Interrupted result;
+  result.code = -1000;
+  if (::mkfifo(fifo.c_str(), 0600) != 0)
+  {
+    ADD_FAILURE() << "mkfifo " << fifo << " failed";
+    return result;
+  }
+  const auto started = std::chrono::steady_clock::now();
+  const Child child = start(program, arguments, work);
+  if (child.pid <= 0)
+  {
+    ADD_FAILURE() << "could not start " << program;
+    return result;
+  }
+  int fd = -1;
+  while ((fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK)) < 0)
+  {
+    int status = 0;
+    if (::waitpid(child.pid, &status, WNOHANG) == child.pid)
+    {
+      ADD_FAILURE() << program << " ended (status " << status << ") without opening " << fifo << ": "
+                    << readText(child.err);
+      return result;
+    }
+    if (std::chrono::steady_clock::now() - started > kStartDeadline)
+    {
+      killAndReap(child);
+      ADD_FAILURE() << program << " did not open " << fifo << " within " << kStartDeadline.count()
+                    << " s: " << readText(child.err);
+      return result;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto signalled = std::chrono::steady_clock::now();
+  ::kill(child.pid, signal_number);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ::close(fd);
+  result.code = wait(child);
+  const auto ended = std::chrono::steady_clock::now();
+  result.seconds = std::chrono::duration<double>(ended - started).count();
+  result.after_signal = std::chrono::duration<double>(ended - signalled).count();
+  result.err = readText(child.err);
+  return result;
+}
+
+const char* signalName(int signal_number)
+{
+  return signal_number == SIGINT ? "SIGINT" : "SIGTERM";
+}
+
+/// Starts kitti_odometry on a long sequence, sends @p signal_number once it reports frames done.
 void interruptOdometry(const std::string& sequence_folder, const std::string& work, int signal_number)
 {
   const std::vector<std::string> arguments = { sequence_folder, "--output", work + "/poses.txt", "--stats",
                                                work + "/stats.csv" };
-  const Interrupted run = interrupt(MSD_VO_KITTI_ODOMETRY, arguments, work, 1000, signal_number);
+  const Interrupted run = interruptWhenShown(MSD_VO_KITTI_ODOMETRY, arguments, work, "frame ", signal_number);
   const std::vector<std::string> outputs = outputsIn(work);
   if (run.code == 0)
   {
@@ -353,10 +449,10 @@ void interruptOdometry(const std::string& sequence_folder, const std::string& wo
     return;
   }
   EXPECT_EQ(run.code, 128 + signal_number) << run.err;
-  EXPECT_CONTAINS(run.err, "error: interrupted by " + std::string(signal_number == SIGINT ? "SIGINT" : "SIGTERM"));
+  EXPECT_CONTAINS(run.err, "error: interrupted by " + std::string(signalName(signal_number)));
   EXPECT_CONTAINS(run.err, "nothing written");
   EXPECT_EQ(outputs, std::vector<std::string>{ "long" }) << "no poses, no stats, no temporary file";
-  EXPECT_LT(run.seconds, 3.0) << "the program must stop promptly";
+  EXPECT_LT(run.after_signal, 3.0) << "the program must stop promptly";
   // The run was really under way (stderr shows the frames done).
   EXPECT_CONTAINS(run.err, "frame ");
 }
@@ -376,10 +472,10 @@ TEST_F(OfflineFaults, CtrlCDuringMakeSyntheticSequenceLeavesNoReadableSequence)
   // Over an existing complete sequence (--force): its old calib.txt / times.txt must not survive
   // next to a mix of old and new images.
   const std::string folder = copy();
-  const Interrupted run =
-      interrupt(MSD_VO_MAKE_SYNTHETIC_SEQUENCE,
-                { folder, "--force", "--frames", "2000", "--width", "480", "--height", "160", "--seed", "7" }, work_,
-                1500, SIGINT);
+  const Interrupted run = interruptWhenShown(
+      MSD_VO_MAKE_SYNTHETIC_SEQUENCE,
+      { folder, "--force", "--frames", "2000", "--width", "480", "--height", "160", "--seed", "7" }, work_,
+      "rendered ", SIGINT);
   EXPECT_EQ(run.code, 130) << run.err;
   EXPECT_CONTAINS(run.err, "error: interrupted by SIGINT");
   EXPECT_FALSE(fs::exists(folder + "/calib.txt"));
@@ -397,15 +493,15 @@ TEST_F(OfflineFaults, CtrlCDuringKittiToBagLeavesNoBag)
 {
   // bz2 makes the bag slow enough to interrupt (2000 frames take about 25 s).
   const std::string bag = work_ + "/long.bag";
-  const Interrupted run =
-      interrupt(MSD_VO_KITTI_TO_BAG, { longSequence(2000), bag, "--compression", "bz2" }, work_, 1000, SIGINT);
+  const Interrupted run = interruptWhenShown(MSD_VO_KITTI_TO_BAG, { longSequence(2000), bag, "--compression", "bz2" },
+                                            work_, "wrote ", SIGINT);
   ASSERT_NE(run.code, 0) << "exit 0 after " << run.seconds
-                         << " s: the signal (after 1 s) was ignored, or the run was shorter";
+                         << " s: the signal (after the first progress line) was ignored, or the run was shorter";
   EXPECT_EQ(run.code, 130) << run.err;
   EXPECT_CONTAINS(run.err, "error: interrupted at frame ");
   EXPECT_CONTAINS(run.err, bag + " not written");
   EXPECT_EQ(outputsIn(work_), std::vector<std::string>{ "long" }) << "no bag, no temporary bag";
-  EXPECT_LT(run.seconds, 3.0) << "the program must stop promptly";
+  EXPECT_LT(run.after_signal, 3.0) << "the program must stop promptly";
 }
 
 TEST_F(OfflineFaults, SigtermDuringEvaluateOdometryWritesNoPlot)
@@ -460,6 +556,47 @@ TEST_F(OfflineFaults, SigtermDuringEvaluateOdometryWritesNoPlot)
   EXPECT_EQ(code, 143) << err;
   EXPECT_CONTAINS(err, "error: interrupted by SIGTERM: nothing written");
   EXPECT_EQ(readText(child.out), "") << "no report on an interrupted run";
+  EXPECT_EQ(outputsIn(work_), (std::vector<std::string>{ "est.txt", "gt.fifo" })) << "no plot, no temporary plot";
+}
+
+// A signal before the main loop: while the program parses its options (kitti_odometry reads its
+// --config file then) or opens its input. The handlers are installed first thing in main, so the
+// result is the same as mid-run: 130 / 143, a message, no output.
+
+TEST_F(OfflineFaults, CtrlCWhileKittiOdometryReadsItsConfigLeavesNoOutput)
+{
+  const std::string config = work_ + "/config.fifo";
+  const Interrupted run = interruptWhileReading(
+      MSD_VO_KITTI_ODOMETRY, { sequence(), "--config", config, "--output", work_ + "/poses.txt" }, work_, config, SIGINT);
+  EXPECT_EQ(run.code, 130) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted by SIGINT");
+  EXPECT_CONTAINS(run.err, "nothing written");
+  EXPECT_EQ(outputsIn(work_), std::vector<std::string>{ "config.fifo" }) << "no poses";
+  EXPECT_LT(run.after_signal, 3.0) << "the program must stop promptly";
+}
+
+TEST_F(OfflineFaults, SigtermWhileKittiToBagOpensItsInputLeavesNoBag)
+{
+  const std::string folder = copy();
+  fs::remove(folder + "/calib.txt");
+  const std::string bag = work_ + "/out.bag";
+  const Interrupted run =
+      interruptWhileReading(MSD_VO_KITTI_TO_BAG, { folder, bag }, work_, folder + "/calib.txt", SIGTERM);
+  EXPECT_EQ(run.code, 143) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted by SIGTERM");
+  EXPECT_EQ(outputsIn(work_), std::vector<std::string>{ "sequence" }) << "no bag, no temporary bag";
+  EXPECT_LT(run.after_signal, 3.0) << "the program must stop promptly";
+}
+
+TEST_F(OfflineFaults, CtrlCWhileEvaluateOdometryOpensItsInputWritesNothing)
+{
+  const std::string ground_truth = work_ + "/gt.fifo";
+  writeText(work_ + "/est.txt", "1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 0 0 1 0 0 0 0 1 1\n");
+  const Interrupted run = interruptWhileReading(
+      MSD_VO_EVALUATE_ODOMETRY, { ground_truth, work_ + "/est.txt", "--plot", work_ + "/plot.png" }, work_,
+      ground_truth, SIGINT);
+  EXPECT_EQ(run.code, 130) << run.err;
+  EXPECT_CONTAINS(run.err, "error: interrupted by SIGINT: nothing written");
   EXPECT_EQ(outputsIn(work_), (std::vector<std::string>{ "est.txt", "gt.fifo" })) << "no plot, no temporary plot";
 }
 
