@@ -48,6 +48,14 @@ TEST(Scripts, RosdepKeysOfPackageXmlAreTheDebianInstallList)
   EXPECT_NE(run.output.find("OK: "), std::string::npos) << run.output;
 }
 
+TEST(Scripts, PythonFilesParseWithPython38)
+{
+  const ScriptRun run = runScript("test_python_versions.sh");
+  std::cout << run.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("ok: scripts/odometry_to_kitti.py"), std::string::npos) << run.output;
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
