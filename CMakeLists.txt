@@ -39,10 +39,10 @@ find_package(catkin REQUIRED COMPONENTS ${MSD_VO_ROS_COMPONENTS})
 # for why not the stand-alone libflann.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
 # SIFT (descriptor/type: sift, the descriptor study) is in features2d from OpenCV 4.4 on; before
-# that (Ubuntu 20.04 has 4.2) only in opencv_contrib's xfeatures2d, which Ubuntu ships as part of
-# libopencv-contrib-dev. Without either, the core is built without SIFT and refuses the type with
-# the reason (descriptor_extractor.h: siftAvailability()). MSD_VO_WITHOUT_SIFT=ON builds that
-# variant on purpose, to check it where OpenCV does have SIFT.
+# that (Ubuntu 20.04 has 4.2) only in opencv_contrib's xfeatures2d (Ubuntu: libopencv-contrib-dev),
+# and there among the non-free algorithms. Without it the core is built without SIFT and refuses
+# the type with the reason (descriptor_extractor.h: siftUnavailableReason()). MSD_VO_WITHOUT_SIFT=ON
+# builds that variant on purpose, to check it where OpenCV does have SIFT.
 option(MSD_VO_WITHOUT_SIFT "build without the SIFT descriptor even where OpenCV has it" OFF)
 set(MSD_VO_SIFT_SOURCE none)
 if(MSD_VO_WITHOUT_SIFT)
@@ -50,8 +50,9 @@ if(MSD_VO_WITHOUT_SIFT)
 elseif(OpenCV_VERSION VERSION_GREATER_EQUAL 4.4)
   set(MSD_VO_SIFT_SOURCE features2d)
 else()
-  find_package(OpenCV QUIET COMPONENTS xfeatures2d)
-  if(OpenCV_xfeatures2d_FOUND OR TARGET opencv_xfeatures2d)
+  # (OpenCVConfig lists every installed module; xfeatures2d's SIFT may still be compiled out
+  # as non-free, which the core finds out at run time.)
+  if("opencv_xfeatures2d" IN_LIST OpenCV_LIB_COMPONENTS)
     set(MSD_VO_SIFT_SOURCE xfeatures2d)
   endif()
 endif()

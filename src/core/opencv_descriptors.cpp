@@ -71,8 +71,24 @@ bool OpenCvDescriptor::computeInside(const std::vector<cv::KeyPoint>& keypoints)
 
 std::string siftUnavailableReason()
 {
-#if defined(MSD_VO_SIFT_FEATURES2D) || defined(MSD_VO_SIFT_XFEATURES2D)
+#if defined(MSD_VO_SIFT_FEATURES2D)
   return "";
+#elif defined(MSD_VO_SIFT_XFEATURES2D)
+  // Before 4.3, xfeatures2d's SIFT is one of the non-free algorithms: a build without
+  // OPENCV_ENABLE_NONFREE (the distributions' packages) has the class, but create() throws.
+  static const std::string reason = []() -> std::string {
+    try
+    {
+      cv::xfeatures2d::SIFT::create(0, 1);
+      return "";
+    }
+    catch (const cv::Exception&)
+    {
+      return "this msd_vo was built with OpenCV " CV_VERSION ", whose xfeatures2d module was built without its "
+             "non-free algorithms (OPENCV_ENABLE_NONFREE), SIFT among them; use msd, gsurf, surf or orb";
+    }
+  }();
+  return reason;
 #elif defined(MSD_VO_SIFT_DISABLED)
   return "this msd_vo was built without SIFT on purpose (CMake option MSD_VO_WITHOUT_SIFT=ON); "
          "use msd, gsurf, surf or orb";
@@ -92,6 +108,8 @@ cv::Ptr<cv::Feature2D> makeSift()
 #if defined(MSD_VO_SIFT_FEATURES2D)
   return cv::SIFT::create(0, 1);
 #elif defined(MSD_VO_SIFT_XFEATURES2D)
+  if (!siftUnavailableReason().empty())
+    throw std::invalid_argument("descriptor/type = sift: " + siftUnavailableReason());
   return cv::xfeatures2d::SIFT::create(0, 1);
 #else
   throw std::invalid_argument("descriptor/type = sift: " + siftUnavailableReason());
