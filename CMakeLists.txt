@@ -249,6 +249,10 @@ install(TARGETS evaluate_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTI
 # same file through the parameter server.
 target_sources(msd_vo_dataset PRIVATE src/dataset/yaml_config.cpp)
 target_link_libraries(msd_vo_dataset PUBLIC ${MSD_VO_YAML_LIBRARY})
+# yaml-cpp 0.6.2 (Ubuntu 20.04) gives its headers' folder only as a variable, not on its target.
+if(YAML_CPP_INCLUDE_DIR)
+  target_include_directories(msd_vo_dataset PRIVATE ${YAML_CPP_INCLUDE_DIR})
+endif()
 
 add_executable(kitti_odometry tools/kitti_odometry.cpp)
 target_link_libraries(kitti_odometry msd_vo_dataset msd_vo_eval Boost::program_options)

@@ -449,7 +449,9 @@ TEST(SiftDescriptor, AvailableExactlyWhereOpenCvHasIt)
   const bool expected = siftUnavailableReason().empty();
   const char* why = "OpenCV " CV_VERSION " has opencv_contrib's xfeatures2d";
   if (!expected)
+  {
     EXPECT_NE(siftUnavailableReason().find("non-free"), std::string::npos) << siftUnavailableReason();
+  }
 #else
   const bool expected = false;
   const char* why = "OpenCV " CV_VERSION " has no SIFT";

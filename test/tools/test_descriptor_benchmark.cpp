@@ -192,13 +192,18 @@ TEST_F(DescriptorBenchmarkProgram, WritesTheTablesAndThePlot)
     EXPECT_GE(std::stod(row.at("t_err_percent")), 0.0) << row.at("descriptor");
   }
   EXPECT_EQ(table1[0].at("descriptor"), "MSD-108");
+  // Where this build has no SIFT, Table I says why its row is missing.
+  if (!msd_vo::siftUnavailableReason().empty())
+  {
+    EXPECT_NE(readText(out + "/table1.md").find("SIFT is left out: "), std::string::npos) << readText(out + "/table1.md");
+  }
   // The synthetic street is well textured and the ground truth exact: MSD's nearest neighbour is
   // right for nearly all queries (0.997 here). With the motion inverted, it drops to 0.50.
   EXPECT_GT(std::stod(table1[0].at("ap")), 0.9) << readText(out + "/table1.csv");
 
   // Table II: a row per descriptor, stage times that add up to no more than the total.
   const auto table2 = readCsv(out + "/table2.csv");
-  ASSERT_EQ(table2.size(), 5u);
+  ASSERT_EQ(table2.size(), types.size());
   for (const auto& row : table2)
   {
     double stages = 0.0;
