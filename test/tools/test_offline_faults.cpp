@@ -25,6 +25,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -330,13 +331,15 @@ void killAndReap(const Child& child)
 }
 
 /**
- * Starts @p program, waits until its stderr shows @p marker (a progress line: the program is inside
- * the work the test means to interrupt, whatever the machine's speed), then sends @p signal_number
- * and waits for the program. Fails the test, naming the marker, when it does not come within
- * kStartDeadline or the program ends before it.
+ * Starts @p program, waits until @p ready says that it is inside the work the test means to
+ * interrupt (whatever the machine's speed), sends @p signal_number, runs @p after_signal and waits
+ * for the program. Fails the test, naming @p awaited, when the program ends before or does not get
+ * there within kStartDeadline.
  */
-Interrupted interruptWhenShown(const std::string& program, const std::vector<std::string>& arguments,
-                               const std::string& work, const std::string& marker, int signal_number)
+Interrupted interruptWhen(const std::string& program, const std::vector<std::string>& arguments,
+                          const std::string& work, const std::string& awaited,
+                          const std::function<bool(const Child&)>& ready, int signal_number,
+                          const std::function<void()>& after_signal = {})
 {
   Interrupted result;
   result.code = -1000;
@@ -347,26 +350,28 @@ Interrupted interruptWhenShown(const std::string& program, const std::vector<std
     ADD_FAILURE() << "could not start " << program;
     return result;
   }
-  while (readText(child.err).find(marker) == std::string::npos)
+  while (!ready(child))
   {
     int status = 0;
     if (::waitpid(child.pid, &status, WNOHANG) == child.pid)
     {
-      ADD_FAILURE() << program << " ended (status " << status << ") before it printed '" << marker
-                    << "': " << readText(child.err);
+      ADD_FAILURE() << program << " ended (status " << status << ") before it did " << awaited << ": "
+                    << readText(child.err);
       return result;
     }
     if (std::chrono::steady_clock::now() - started > kStartDeadline)
     {
       killAndReap(child);
-      ADD_FAILURE() << program << " did not print '" << marker << "' on stderr within " << kStartDeadline.count()
+      ADD_FAILURE() << program << " did not " << awaited << " within " << kStartDeadline.count()
                     << " s: " << readText(child.err);
       return result;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const auto signalled = std::chrono::steady_clock::now();
   ::kill(child.pid, signal_number);
+  if (after_signal)
+    after_signal();
   result.code = wait(child);
   const auto ended = std::chrono::steady_clock::now();
   result.seconds = std::chrono::duration<double>(ended - started).count();
@@ -375,58 +380,39 @@ Interrupted interruptWhenShown(const std::string& program, const std::vector<std
   return result;
 }
 
+/// interruptWhen() once the program's stderr shows @p marker (a progress line).
+Interrupted interruptWhenShown(const std::string& program, const std::vector<std::string>& arguments,
+                               const std::string& work, const std::string& marker, int signal_number)
+{
+  return interruptWhen(
+      program, arguments, work, "print '" + marker + "' on stderr",
+      [&marker](const Child& child) { return readText(child.err).find(marker) != std::string::npos; },
+      signal_number);
+}
+
 /**
- * Makes @p fifo (a named pipe in place of an input file), starts @p program, waits until the program
- * has opened the pipe to read (a non-blocking open for writing succeeds only then), sends
- * @p signal_number while the program waits for the file's contents, then closes the pipe (the
- * program sees an empty file) and waits for it.
+ * Makes @p fifo (a named pipe in place of an input file) and interrupts @p program once it has
+ * opened the pipe to read (a non-blocking open for writing succeeds only then), while it waits for
+ * the file's contents; then closes the pipe (the program sees an empty file).
  */
 Interrupted interruptWhileReading(const std::string& program, const std::vector<std::string>& arguments,
                                   const std::string& work, const std::string& fifo, int signal_number)
 {
-  Interrupted result;
-  result.code = -1000;
   if (::mkfifo(fifo.c_str(), 0600) != 0)
   {
     ADD_FAILURE() << "mkfifo " << fifo << " failed";
-    return result;
-  }
-  const auto started = std::chrono::steady_clock::now();
-  const Child child = start(program, arguments, work);
-  if (child.pid <= 0)
-  {
-    ADD_FAILURE() << "could not start " << program;
-    return result;
+    Interrupted failed;
+    failed.code = -1000;
+    return failed;
   }
   int fd = -1;
-  while ((fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK)) < 0)
-  {
-    int status = 0;
-    if (::waitpid(child.pid, &status, WNOHANG) == child.pid)
-    {
-      ADD_FAILURE() << program << " ended (status " << status << ") without opening " << fifo << ": "
-                    << readText(child.err);
-      return result;
-    }
-    if (std::chrono::steady_clock::now() - started > kStartDeadline)
-    {
-      killAndReap(child);
-      ADD_FAILURE() << program << " did not open " << fifo << " within " << kStartDeadline.count()
-                    << " s: " << readText(child.err);
-      return result;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  const auto signalled = std::chrono::steady_clock::now();
-  ::kill(child.pid, signal_number);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ::close(fd);
-  result.code = wait(child);
-  const auto ended = std::chrono::steady_clock::now();
-  result.seconds = std::chrono::duration<double>(ended - started).count();
-  result.after_signal = std::chrono::duration<double>(ended - signalled).count();
-  result.err = readText(child.err);
-  return result;
+  return interruptWhen(
+      program, arguments, work, "open " + fifo,
+      [&](const Child&) { return (fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK)) >= 0; }, signal_number,
+      [&fd]() {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        ::close(fd);
+      });
 }
 
 const char* signalName(int signal_number)
