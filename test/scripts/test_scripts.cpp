@@ -1,5 +1,6 @@
 // Runs the repository's shell checks (test/scripts/*.sh) as gtests, so that catkin's run_tests
-// counts them: each script prints one line per check and exits non-zero when one fails.
+// counts them: each script prints one line per check and exits non-zero when one fails (77: the
+// check cannot run here, reported as skipped).
 
 #include <gtest/gtest.h>
 
@@ -20,10 +21,10 @@ struct ScriptRun
   std::string output;
 };
 
-ScriptRun runScript(const std::string& name)
+ScriptRun runScript(const std::string& name, const std::string& arguments = "")
 {
   const std::string command =
-      "PATH=/usr/bin:$PATH bash '" MSD_VO_SOURCE_DIR "/test/scripts/" + name + "' 2>&1";
+      "PATH=/usr/bin:$PATH bash '" MSD_VO_SOURCE_DIR "/test/scripts/" + name + "' " + arguments + " 2>&1 < /dev/null";
   ScriptRun run;
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
   if (!pipe)
@@ -54,6 +55,47 @@ TEST(Scripts, PythonFilesParseWithPython38)
   std::cout << run.output;
   EXPECT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("ok: scripts/odometry_to_kitti.py"), std::string::npos) << run.output;
+}
+
+/// One check of test_platform_args.sh (scripts/test_platform's argument handling and refusals;
+/// no chroot is built).
+void expectPlatformCheckPasses(const std::string& check)
+{
+  const ScriptRun run = runScript("test_platform_args.sh", check);
+  std::cout << run.output;
+  if (run.code == 77)
+    GTEST_SKIP() << run.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+}
+
+TEST(TestPlatformArgs, HelpPrintsUsageAndExitsZero)
+{
+  expectPlatformCheckPasses("help");
+}
+
+TEST(TestPlatformArgs, UnknownDistIsAUsageError)
+{
+  expectPlatformCheckPasses("unknown_dist");
+}
+
+TEST(TestPlatformArgs, BadOptionIsAUsageError)
+{
+  expectPlatformCheckPasses("bad_option");
+}
+
+TEST(TestPlatformArgs, RefusesToRunWithoutRoot)
+{
+  expectPlatformCheckPasses("non_root");
+}
+
+TEST(TestPlatformArgs, UnreachableMirrorFailsFastWithOneLine)
+{
+  expectPlatformCheckPasses("unreachable_mirror");
+}
+
+TEST(TestPlatformArgs, NoSpaceFailsWithOneLineAndNoMount)
+{
+  expectPlatformCheckPasses("no_space");
 }
 
 }  // namespace
