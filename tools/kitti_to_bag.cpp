@@ -358,7 +358,7 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
           std::fputc('\n', stderr);
         }
       }
-      else if ((i + 1) * 10 / frames > last_tenth || i + 1 == frames)
+      else if (i == 0 || (i + 1) * 10 / frames > last_tenth || i + 1 == frames)  // the first: it has started
       {
         last_tenth = (i + 1) * 10 / frames;
         std::fprintf(stderr, "wrote %zu/%zu frames\n", i + 1, frames);

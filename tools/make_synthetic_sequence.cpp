@@ -157,7 +157,7 @@ static int run(int argc, char** argv)
           std::fputc('\n', stderr);
         }
       }
-      else if (done * 10 / total > last_tenth || done == total)
+      else if (done == 1 || done * 10 / total > last_tenth || done == total)  // the first: it has started
       {
         last_tenth = done * 10 / total;
         std::fprintf(stderr, "rendered %zu/%zu frames\n", done, total);

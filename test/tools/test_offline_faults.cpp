@@ -319,8 +319,9 @@ struct Interrupted
   double after_signal = 0.0;   ///< from the signal to its end [s]
 };
 
-/// How long a program may take to show that it is inside the work to interrupt: generous, for a
-/// sanitizer build on a loaded 2-core machine (a normal build needs well under a second).
+/// How long a program may take to show that it is inside the work to interrupt (its progress line
+/// after the first frame): generous, for a sanitizer build on a loaded 2-core machine (a normal
+/// build needs well under a second).
 constexpr std::chrono::seconds kStartDeadline(120);
 
 /// Kills @p child (SIGKILL) and reaps it: for a test that gives up on it.
