@@ -397,7 +397,9 @@ int main(int argc, char** argv)
   if (benchmark::ReportUnrecognizedArguments(bench_argc, rest.data()))
     return 2;
   benchmark::RunSpecifiedBenchmarks();
+#if defined(MSD_VO_BENCHMARK_HAS_SHUTDOWN)
   benchmark::Shutdown();
+#endif
   try
   {
     summariseSequence();
