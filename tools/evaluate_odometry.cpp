@@ -76,7 +76,7 @@ void writePlot(const std::string& path, const cv::Mat& image)
 }
 }  // namespace
 
-/// The program; main() installs the signal handlers first.
+/// The program; main() runs it through runInterruptible() (signal handlers first).
 static int run(int argc, char** argv)
 {
   std::string ground_truth_path;
@@ -219,8 +219,5 @@ static int run(int argc, char** argv)
 
 int main(int argc, char** argv)
 {
-  // First of all, so that a Ctrl-C or SIGTERM at any moment of the run (option parsing and opening
-  // the input included) gives 130 / 143 and no output; the work polls the flag where it can stop.
-  msd_vo::tools::installInterruptHandlers();
-  return msd_vo::tools::finalExitStatus(run(argc, argv));
+  return msd_vo::tools::runInterruptible(run, argc, argv);
 }

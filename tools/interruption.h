@@ -63,6 +63,18 @@ inline int finalExitStatus(int status)
   return interruptedExitStatus();
 }
 
+/**
+ * @brief The main() of every offline program: installs the handlers first of all, so that a
+ *        Ctrl-C or SIGTERM at any moment of the run (option parsing and opening the input
+ *        included) gives 130 / 143 and no output, then runs @p program and returns
+ *        finalExitStatus() of its status. The program polls interruptSignal() where it can stop.
+ */
+inline int runInterruptible(int (*program)(int, char**), int argc, char** argv)
+{
+  installInterruptHandlers();
+  return finalExitStatus(program(argc, argv));
+}
+
 }  // namespace tools
 }  // namespace msd_vo
 

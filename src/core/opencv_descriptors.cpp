@@ -94,7 +94,7 @@ std::string siftUnavailableReason()
          "use msd, gsurf, surf or orb";
 #else
   return "this msd_vo was built with OpenCV " CV_VERSION ", which has SIFT only from 4.4 on or in "
-         "opencv_contrib's xfeatures2d module (Ubuntu: libopencv-contrib-dev, then rebuild); "
+         "opencv_contrib's xfeatures2d module built with its non-free algorithms (then rebuild msd_vo); "
          "use msd, gsurf, surf or orb";
 #endif
 }

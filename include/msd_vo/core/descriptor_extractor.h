@@ -26,8 +26,10 @@ enum class DescriptorType
 std::string toString(DescriptorType type);
 
 /**
- * @brief Whether this build has SIFT: OpenCV >= 4.4 (features2d) or opencv_contrib's xfeatures2d
- *        (OpenCV 4.2 on Ubuntu 20.04) provides it; CMake decides (MSD_VO_SIFT_SOURCE).
+ * @brief Whether this build has SIFT: OpenCV >= 4.4 has it in features2d; before that only
+ *        opencv_contrib's xfeatures2d built with its non-free algorithms has it (Ubuntu 20.04's
+ *        OpenCV 4.2 packages are not). CMake picks the source (MSD_VO_SIFT_SOURCE); whether
+ *        xfeatures2d's SIFT works is asked of OpenCV once, at the first call.
  * @return empty when SIFT is available, otherwise a sentence saying why not and what to do
  */
 std::string siftUnavailableReason();
