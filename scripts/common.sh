@@ -59,9 +59,7 @@ ROSDEP_KEYS_TO_DEBIAN=(
   "rosmsg=python3-rosmsg"
   "rosparam=python3-rosparam"
   "topic_tools=topic-tools"
-  # libgmock-dev too: without it (Debian 11 does not pull it in) catkin builds gtest and gmock from
-  # /usr/src/googletest, and the test targets then ask for a gmock_main target it never defines.
-  "gtest=libgtest-dev libgmock-dev"
+  "gtest=libgtest-dev"
 )
 # Not in package.xml: the compiler and build tools (a ROS install has them), Google Benchmark
 # (optional: stage_benchmark is skipped without it), and what run_demo --screenshot uses to
