@@ -21,7 +21,7 @@ as_root() {
 # ROS 1) that provide it. test/scripts/test_dependency_keys.sh checks that these keys are exactly
 # those of package.xml. On Ubuntu + Noetic, rosdep resolves the same keys from package.xml.
 ROSDEP_KEYS_TO_DEBIAN=(
-  "catkin=catkin python3-catkin-pkg ros-environment"
+  "catkin=catkin python3-catkin-pkg python3-rospkg ros-environment"
   "roscpp=libroscpp-dev"
   "nodelet=libnodeletlib-dev libnodelet-dev libnodeletlib-tools"
   "pluginlib=pluginlib-dev"
