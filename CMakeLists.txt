@@ -308,6 +308,19 @@ install(DIRECTORY config launch
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
 
+  # Debian 11's catkin takes gtest/gmock from cmake-extras' GMockConfig.cmake (an ExternalProject
+  # named GMock) and caches GMOCK_FOUND, but the targets it links (gmock_main, gmock) exist only
+  # in the configure that ran find_package(GMock). On the next configure (a second catkin_make,
+  # or make re-running cmake) catkin skips the find and links "gmock_main-NOTFOUND". Forgetting
+  # the cached flag makes every configure find GMock as the first one did.
+  if(DEFINED CACHE{GMOCK_FOUND})
+    if(TARGET gmock_main AND NOT TARGET GMock AND NOT GMOCK_MAIN_LIBRARIES)
+      message(WARNING "this build folder's cache made catkin skip gmock (Debian 11's catkin): "
+        "the tests cannot link in this configure; run the build again, the next configure finds it")
+    endif()
+    unset(GMOCK_FOUND CACHE)
+  endif()
+
   # >>> tests: core detection + MSD descriptor
   # imgcodecs: the tests read a KITTI frame when MSD_VO_DATA is set (the core itself reads no files).
   catkin_add_gtest(test_feature_detector test/core/test_feature_detector.cpp)
