@@ -32,7 +32,7 @@ set(MSD_VO_ROS_COMPONENTS
   roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen tf2_geometry_msgs
   cv_bridge image_transport image_geometry message_filters
   sensor_msgs nav_msgs geometry_msgs std_msgs std_srvs rosbag
-  dynamic_reconfigure message_generation)
+  dynamic_reconfigure diagnostic_updater diagnostic_msgs message_generation)
 find_package(catkin REQUIRED COMPONENTS ${MSD_VO_ROS_COMPONENTS})
 
 # The kd-tree matcher uses FLANN as shipped in OpenCV (opencv2/flann): see circle_matcher.cpp
@@ -85,7 +85,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES msd_vo_core msd_vo_dataset msd_vo_eval msd_vo_ros
   CATKIN_DEPENDS roscpp nodelet sensor_msgs nav_msgs geometry_msgs std_msgs std_srvs
-    message_runtime dynamic_reconfigure
+    message_runtime dynamic_reconfigure diagnostic_updater
   DEPENDS OpenCV EIGEN3)
 
 # ---------------------------------------------------------------------------
@@ -191,6 +191,7 @@ install(TARGETS msd_vo_eval
 # Only these targets get the ROS include paths; the core never does.
 add_library(msd_vo_ros SHARED
   src/ros/conversions.cpp
+  src/ros/odometry_health.cpp
   src/ros/parameter_loader.cpp
   src/ros/stereo_odometry_ros.cpp)
 target_include_directories(msd_vo_ros PUBLIC
@@ -218,6 +219,9 @@ if(CATKIN_ENABLE_TESTING)
   # conversions without a ROS master
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
   target_link_libraries(test_ros_conversions msd_vo_ros)
+  # the rules of the /diagnostics report
+  catkin_add_gtest(test_odometry_health test/ros/test_odometry_health.cpp)
+  target_link_libraries(test_odometry_health msd_vo_ros)
 
   # the nodelet and the node driven by synthetic frames (renders them with the dataset layer)
   find_package(rostest REQUIRED)
@@ -225,6 +229,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(interface_test msd_vo_ros msd_vo_dataset)
   add_dependencies(interface_test msd_vo_nodelet stereo_odometry_node)
   add_rostest(test/rostest/interface_node.test DEPENDENCIES interface_test)
+  # /diagnostics through each tracking state
+  add_rostest_gtest(diagnostics_test test/rostest/diagnostics_nodelet.test test/rostest/diagnostics_test.cpp)
+  target_link_libraries(diagnostics_test msd_vo_ros msd_vo_dataset)
+  add_dependencies(diagnostics_test msd_vo_nodelet)
 endif()
 # <<< ros
 

@@ -32,6 +32,8 @@
   <depend>std_srvs</depend>
   <depend>rosbag</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>diagnostic_msgs</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>

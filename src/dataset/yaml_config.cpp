@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <set>
 #include <stdexcept>
+#include <type_traits>
 
 namespace msd_vo
 {
@@ -69,14 +70,23 @@ private:
     const YAML::Node node = find(name);
     if (!node)
       return;
+    const auto wrong = [&] {
+      return std::runtime_error(origin_ + ": parameter " + name + " must be " + expected + ", got '" +
+                                YAML::Dump(node) + "'");
+    };
+    // yaml-cpp before 0.7 (Debian 11, Ubuntu 20.04) turns "-1" into 4294967295 for an unsigned.
+    if constexpr (std::is_unsigned<T>::value)
+    {
+      if (node.IsScalar() && !node.Scalar().empty() && node.Scalar().front() == '-')
+        throw wrong();
+    }
     try
     {
       value = node.as<T>();
     }
     catch (const YAML::Exception&)
     {
-      throw std::runtime_error(origin_ + ": parameter " + name + " must be " + expected + ", got '" +
-                               YAML::Dump(node) + "'");
+      throw wrong();
     }
   }
 

@@ -269,8 +269,10 @@ nav_msgs::Odometry makeOdometryMsg(const FrameResult& result, const Eigen::Isome
   toRosCovariance(rotateCovariance(pose.linear(), pose_cov_base), kCovarianceFloor, fallback_variance,
                   odom.pose.covariance);
 
+  // Without an interval (the first frame, after a reset) the twist says nothing: zero with the
+  // failure variance, so that an EKF fusing velocities does not lock onto a standstill.
   const bool has_interval = dt > 0.0 && std::isfinite(dt);
-  Covariance6d twist_cov = Covariance6d::Zero();
+  Covariance6d twist_cov = Covariance6d::Identity() * fallback_variance;
   if (has_interval)
   {
     odom.twist.twist = motionToTwist(cameraToBase(T_base_cam, result.motion), dt);

@@ -234,7 +234,7 @@ std::string RosWrapperParams::validate() const
       .inRange("tf_timeout", tf_timeout, 0.0, 60.0)
       .inRange("mono16_max", mono16_max, 1.0, 65535.0)
       .inRangeAbove("sync_check_period", sync_check_period, 0.0, 3600.0);
-  return check.message();
+  return check.ok() ? diagnostics.validate() : check.message();
 }
 
 ParameterReport loadParameters(const ros::NodeHandle& private_nh, StereoOdometryParams& core, RosWrapperParams& wrapper)
@@ -274,6 +274,24 @@ ParameterReport loadParameters(const ros::NodeHandle& private_nh, StereoOdometry
   reader.read("tf_timeout", wrapper.tf_timeout);
   reader.read("mono16_max", wrapper.mono16_max);
   reader.read("sync_check_period", wrapper.sync_check_period);
+  DiagnosticsParams& diagnostics = wrapper.diagnostics;
+  reader.read("diagnostics/period", diagnostics.period);
+  reader.read("diagnostics/min_rate", diagnostics.min_rate);
+  reader.read("diagnostics/max_rate", diagnostics.max_rate);
+  reader.read("diagnostics/time_budget_ms", diagnostics.time_budget_ms);
+  reader.read("diagnostics/window", diagnostics.window);
+  reader.read("diagnostics/error_after", diagnostics.error_after);
+  reader.read("diagnostics/stale_after", diagnostics.stale_after);
+  const std::set<std::string> diagnostics_names = { "period",      "min_rate",    "max_rate",   "time_budget_ms",
+                                                    "window",      "error_after", "stale_after" };
+  for (const std::string& member : reader.members("diagnostics"))
+  {
+    if (diagnostics_names.count(member) == 0)
+    {
+      report.warnings.push_back("unknown parameter " + private_nh.resolveName("diagnostics/" + member) +
+                                " is ignored (misspelt? see the README's diagnostics parameters)");
+    }
+  }
 
   // Also after type errors (those values kept their defaults): the user gets every problem at once.
   // validate() messages name the parameter relative to the private namespace.
@@ -299,7 +317,14 @@ std::string formatParameters(const RosWrapperParams& p)
       << "path_max_length: " << p.path_max_length << "\n"
       << "tf_timeout: " << p.tf_timeout << "\n"
       << "mono16_max: " << p.mono16_max << "\n"
-      << "sync_check_period: " << p.sync_check_period << "\n";
+      << "sync_check_period: " << p.sync_check_period << "\n"
+      << "diagnostics/period: " << p.diagnostics.period << "\n"
+      << "diagnostics/min_rate: " << p.diagnostics.min_rate << "\n"
+      << "diagnostics/max_rate: " << p.diagnostics.max_rate << "\n"
+      << "diagnostics/time_budget_ms: " << p.diagnostics.time_budget_ms << "\n"
+      << "diagnostics/window: " << p.diagnostics.window << "\n"
+      << "diagnostics/error_after: " << p.diagnostics.error_after << "\n"
+      << "diagnostics/stale_after: " << p.diagnostics.stale_after << "\n";
   return out.str();
 }
 

@@ -29,6 +29,13 @@ double millisecondsSince(Clock::time_point start)
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+/// The health monitor's clock: monotonic wall time, so that a camera that stops goes stale even
+/// when /clock (a bag) stops with it.
+double healthClock()
+{
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
+
 // The dynamic_reconfigure tunables, one line each way, so the list cannot diverge between reading
 // and writing.
 void toConfig(const StereoOdometryParams& p, bool publish_tf, StereoOdometryConfig& c)
@@ -83,6 +90,7 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
   }
   ROS_INFO_NAMED(name_, "effective configuration of %s:\n%s%s", private_nh_.getNamespace().c_str(),
                  formatParameters(ros_params_).c_str(), formatParameters(params_).c_str());
+  health_ = OdometryHealth(ros_params_.diagnostics);
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
@@ -106,6 +114,21 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
   reconfigure_server_->updateConfig(initial);
   reconfigure_server_->setCallback([this](Config& config, uint32_t level) { reconfigure(config, level); });
 
+  // /diagnostics, before subscribing (the callbacks feed it). The set rate is diagnostic_updater's
+  // own FrequencyStatus (ROS time: a bag played faster still shows the camera's rate); tracking and
+  // processing time come from health_.
+  min_rate_ = ros_params_.diagnostics.min_rate;
+  max_rate_ = ros_params_.diagnostics.max_rate;
+  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh_, private_nh_, name_);
+  diagnostics_->setHardwareID(nh_.resolveName("left/image_rect"));
+  rate_status_ = std::make_unique<diagnostic_updater::FrequencyStatus>(
+      diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.1, 5), "stereo set rate");
+  diagnostics_->add(*rate_status_);
+  diagnostics_->add("processing time", this, &StereoOdometryRos::diagnoseProcessingTime);
+  diagnostics_->add("tracking", this, &StereoOdometryRos::diagnoseTracking);
+  diagnostics_timer_ = nh_.createWallTimer(ros::WallDuration(ros_params_.diagnostics.period),
+                                           &StereoOdometryRos::publishDiagnostics, this);
+
   const int queue = ros_params_.queue_size;
   const image_transport::TransportHints hints("raw", ros::TransportHints(), private_nh_);
   left_sub_.subscribe(it_, "left/image_rect", queue, hints);
@@ -127,9 +150,11 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
     exact_sync_ =
         std::make_unique<ExactSync>(ExactPolicy(queue), left_sub_, left_info_sub_, right_sub_, right_info_sub_);
     exact_sync_->registerCallback(&StereoOdometryRos::stereoCallback, this);
+    exact_sync_->registerDropCallback(&StereoOdometryRos::countDropped, this);
   }
   sync_timer_ =
       nh_.createWallTimer(ros::WallDuration(ros_params_.sync_check_period), &StereoOdometryRos::checkSync, this);
+
 
   ROS_INFO_NAMED(name_, "waiting for %s synchronised stereo sets on %s, %s, %s, %s",
                  ros_params_.approximate_sync ? "approximately" : "exactly", left_sub_.getTopic().c_str(),
@@ -140,6 +165,7 @@ StereoOdometryRos::~StereoOdometryRos()
 {
   // Stop the inputs first: a callback running on another thread must not see half-destroyed members.
   sync_timer_.stop();
+  diagnostics_timer_.stop();
   left_sub_.unsubscribe();
   right_sub_.unsubscribe();
   left_info_sub_.unsubscribe();
@@ -155,6 +181,7 @@ void StereoOdometryRos::stereoCallback(const sensor_msgs::ImageConstPtr& left,
 {
   const Clock::time_point started = Clock::now();
   ++synced_count_;
+  rate_status_->tick();
   std::lock_guard<std::mutex> lock(mutex_);
 
   std_msgs::Header info_header;
@@ -342,6 +369,7 @@ void StereoOdometryRos::publishRejected(const std_msgs::Header& header, const st
   rejected.status = TrackingStatus::InvalidInput;
   rejected.reason = reason;
   info_pub_.publish(boost::make_shared<OdometryInfo>(makeInfoMsg(rejected, header, 0.0, 0.0)));
+  health_.recordRejected(healthClock(), reason);
 }
 
 void StereoOdometryRos::publishResult(const FrameResult& result, const sensor_msgs::ImageConstPtr& left,
@@ -415,6 +443,9 @@ void StereoOdometryRos::publishResult(const FrameResult& result, const sensor_ms
   const double wrapper_ms = wrapper_ms_so_far + millisecondsSince(started);
   const double latency_ms = (ros::Time::now() - stamp).toSec() * 1e3;
   info_pub_.publish(boost::make_shared<OdometryInfo>(makeInfoMsg(result, header, wrapper_ms, latency_ms)));
+  const bool lost = !result.ok() && result.status != TrackingStatus::FirstFrame;
+  health_.recordProcessed(healthClock(), lost, lost ? std::string(toString(result.status)) + ": " + result.reason : "",
+                          result.times.total_ms + wrapper_ms, result.disparity_offset_px);
 }
 
 void StereoOdometryRos::clearPath()
@@ -448,6 +479,47 @@ void StereoOdometryRos::checkSync(const ros::WallTimerEvent&)
                      ? "Check that all 4 topics are published and their stamps are close (queue_size may be too small)."
                      : "ExactTime synchronisation needs equal stamps on all 4 topics; if they differ slightly, set "
                        "approximate_sync:=true.");
+}
+
+void StereoOdometryRos::countDropped(const sensor_msgs::ImageConstPtr&, const sensor_msgs::CameraInfoConstPtr&,
+                                     const sensor_msgs::ImageConstPtr&, const sensor_msgs::CameraInfoConstPtr&)
+{
+  ++dropped_count_;  // called with the synchroniser's lock held: only count here
+}
+
+void StereoOdometryRos::publishDiagnostics(const ros::WallTimerEvent&)
+{
+  diagnostics_->force_update();
+}
+
+void StereoOdometryRos::diagnoseTracking(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  health_.recordDropped(dropped_count_.exchange(0));
+  const HealthStatus tracking = health_.tracking(healthClock());
+  status.summary(static_cast<unsigned char>(tracking.level), tracking.message);
+  status.add("processed sets", health_.processedTotal());
+  status.add("lost frames", health_.lostTotal());
+  status.addf("lost frames in the window", "%d of %d", health_.lostInWindow(), health_.framesInWindow());
+  status.add("last loss", health_.lastLoss());
+  status.add("rejected sets", health_.rejectedTotal());
+  status.add("last rejection", health_.lastRejection());
+  if (!ros_params_.approximate_sync)
+    status.add("dropped sets (incomplete, not synchronised)", health_.droppedTotal());
+  else
+    status.add("dropped sets (incomplete, not synchronised)", "not counted with approximate_sync");
+  status.addf("disparity offset [px]", "%.4f", health_.disparityOffsetPx());
+}
+
+void StereoOdometryRos::diagnoseProcessingTime(diagnostic_updater::DiagnosticStatusWrapper& status)
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  const HealthStatus time = health_.processingTime();
+  status.summary(static_cast<unsigned char>(time.level), time.message);
+  status.addf("median [ms]", "%.2f", health_.medianProcessingMs());
+  status.addf("max [ms]", "%.2f", health_.maxProcessingMs());
+  status.addf("budget [ms]", "%.2f", ros_params_.diagnostics.time_budget_ms);
+  status.add("frames in the window", health_.framesInWindow());
 }
 
 bool StereoOdometryRos::resetPose(std_srvs::Empty::Request&, std_srvs::Empty::Response&)

@@ -357,7 +357,8 @@ TEST(Odometry, FirstFrameAndNonFiniteCovariancesArePublishable)
   for (int i = 0; i < 6; ++i)
   {
     EXPECT_DOUBLE_EQ(odom.pose.covariance[static_cast<std::size_t>(7 * i)], msd_vo::kCovarianceFloor);
-    EXPECT_DOUBLE_EQ(odom.twist.covariance[static_cast<std::size_t>(7 * i)], msd_vo::kCovarianceFloor);
+    // no interval: the zero twist carries no information
+    EXPECT_DOUBLE_EQ(odom.twist.covariance[static_cast<std::size_t>(7 * i)], 1e3);
   }
   EXPECT_EQ(odom.twist.twist.linear.x, 0.0);
 

@@ -49,6 +49,14 @@ TEST(Scripts, RosdepKeysOfPackageXmlAreTheDebianInstallList)
   EXPECT_NE(run.output.find("OK: "), std::string::npos) << run.output;
 }
 
+TEST(Scripts, FusionExampleLaunchLoadsWithTheGuidesParameters)
+{
+  const ScriptRun run = runScript("test_launch_examples.sh");
+  if (run.code == 77)
+    GTEST_SKIP() << run.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+}
+
 TEST(Scripts, PythonFilesParseWithPython38)
 {
   const ScriptRun run = runScript("test_python_versions.sh");

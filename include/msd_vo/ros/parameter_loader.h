@@ -2,6 +2,7 @@
 #define MSD_VO_ROS_PARAMETER_LOADER_H
 
 #include "msd_vo/core/stereo_odometry.h"
+#include "msd_vo/ros/odometry_health.h"
 
 #include <ros/node_handle.h>
 
@@ -26,6 +27,7 @@ struct RosWrapperParams
   /// Wall time without a synchronised stereo set (while some inputs arrive) before the warning that
   /// names the topics that do arrive [s], (0, 3600]
   double sync_check_period = 15.0;
+  DiagnosticsParams diagnostics;  ///< the report on /diagnostics (~diagnostics/...)
 
   /// @return empty when consistent, otherwise the parameter and what to change.
   std::string validate() const;

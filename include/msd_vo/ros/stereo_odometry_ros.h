@@ -4,8 +4,11 @@
 #include "msd_vo/SetPose.h"
 #include "msd_vo/StereoOdometryConfig.h"
 #include "msd_vo/core/stereo_odometry.h"
+#include "msd_vo/ros/odometry_health.h"
 #include "msd_vo/ros/parameter_loader.h"
 
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <image_transport/image_transport.h>
@@ -44,7 +47,9 @@ namespace msd_vo
  * base), ~pose (PoseStamped), ~path (nav_msgs/Path), ~info (msd_vo/OdometryInfo, every synchronised
  * set), ~point_cloud (inliers, camera frame) and ~features_image (debug) when subscribed; tf
  * odom -> base_link (~publish_tf, ~invert_tf). Services ~reset_pose (std_srvs/Empty) and
- * ~set_pose (msd_vo/SetPose). All outputs carry the left image's stamp.
+ * ~set_pose (msd_vo/SetPose). All outputs carry the left image's stamp. /diagnostics
+ * (diagnostic_updater, every ~diagnostics/period of wall time): "NAME: stereo set rate",
+ * "NAME: processing time" and "NAME: tracking" (see OdometryHealth for the levels).
  *
  * The camera pose in the base frame (T_base_cam) is looked up from tf once (base_frame_id <- the
  * left image's frame_id) and then kept: it is assumed static. Until it is found, identity is used
@@ -81,9 +86,15 @@ private:
   void stereoCallback(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::CameraInfoConstPtr& left_info,
                       const sensor_msgs::ImageConstPtr& right, const sensor_msgs::CameraInfoConstPtr& right_info);
   void checkSync(const ros::WallTimerEvent& event);
+  /// ExactTime's drop callback: an incomplete set that will never be synchronised.
+  void countDropped(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::CameraInfoConstPtr& left_info,
+                    const sensor_msgs::ImageConstPtr& right, const sensor_msgs::CameraInfoConstPtr& right_info);
   bool resetPose(std_srvs::Empty::Request& request, std_srvs::Empty::Response& response);
   bool setPose(msd_vo::SetPose::Request& request, msd_vo::SetPose::Response& response);
   void reconfigure(Config& config, uint32_t level);
+  void publishDiagnostics(const ros::WallTimerEvent& event);
+  void diagnoseTracking(diagnostic_updater::DiagnosticStatusWrapper& status);
+  void diagnoseProcessingTime(diagnostic_updater::DiagnosticStatusWrapper& status);
 
   /// Updates T_base_cam_ when not known yet (caller holds mutex_).
   void lookupCameraTransform(const std::string& camera_frame);
@@ -115,6 +126,7 @@ private:
   bool has_last_output_ = false;
   ros::Time last_output_stamp_;  // stamp of the last published odometry (twist interval)
   std::deque<geometry_msgs::PoseStamped> path_;
+  OdometryHealth health_;  // what /diagnostics reports
 
   image_transport::ImageTransport it_;
   image_transport::SubscriberFilter left_sub_;
@@ -130,6 +142,7 @@ private:
   std::atomic<int> left_info_count_{ 0 };
   std::atomic<int> right_info_count_{ 0 };
   std::atomic<int> synced_count_{ 0 };
+  std::atomic<int> dropped_count_{ 0 };  // incomplete sets the ExactTime synchroniser dropped
   ros::WallTimer sync_timer_;
 
   ros::Publisher odometry_pub_;
@@ -145,6 +158,13 @@ private:
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
+
+  // /diagnostics: the rate task keeps pointers to its bounds.
+  double min_rate_ = 0.0;
+  double max_rate_ = 0.0;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<diagnostic_updater::FrequencyStatus> rate_status_;
+  ros::WallTimer diagnostics_timer_;
 
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<Config>> reconfigure_server_;
