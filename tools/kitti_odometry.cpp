@@ -280,9 +280,16 @@ static int run(int argc, char** argv)
         std::cout << std::setprecision(4) << "accuracy vs poses.txt: the camera moves " << metric.path_length
                   << " m in all, too little for errors per metre; ATE RMSE " << ate.translation.rmse << " m\n";
       else
+      {
         std::cout << std::setprecision(4) << "accuracy vs poses.txt (" << metric.rule_description
                   << "): translational error " << metric.translation_error_percent << " %, rotational error "
-                  << metric.rotation_error_deg_per_m << " deg/m, ATE RMSE " << ate.translation.rmse << " m\n";
+                  << metric.rotation_error_deg_per_m << " deg/m";
+        if (metric.rule == msd_vo::SegmentRule::ShortSequence)
+          std::cout << " (divided by the nominal lengths, as the devkit does: "
+                    << metric.translation_error_percent_nominal << " %, " << metric.rotation_error_deg_per_m_nominal
+                    << " deg/m)";
+        std::cout << ", ATE RMSE " << ate.translation.rmse << " m\n";
+      }
       printCovarianceCheck(sequence, motions, covariances, tracked);
     }
   }

@@ -266,6 +266,12 @@ std::string formatReportText(const EvaluationReport& report)
   out << "  rule               " << kitti.rule_description << "\n";
   out << "  t_err              " << fixed(kitti.translation_error_percent, 3) << " %\n";
   out << "  r_err              " << fixed(kitti.rotation_error_deg_per_m, 5) << " deg/m\n";
+  if (kitti.rule == SegmentRule::ShortSequence)
+  {
+    out << "  t_err (nominal)    " << fixed(kitti.translation_error_percent_nominal, 3)
+        << " %      (divided by the nominal length, as the devkit does)\n";
+    out << "  r_err (nominal)    " << fixed(kitti.rotation_error_deg_per_m_nominal, 5) << " deg/m\n";
+  }
   out << "  segments           " << kitti.segment_count << "\n";
   out << "  length [m]  segments  t_err [%]  r_err [deg/m]  covered [m]\n";
   for (const SegmentLengthSummary& row : kitti.per_length)
@@ -323,6 +329,8 @@ std::string formatReportJson(const EvaluationReport& report)
     json.field("segment_count", kitti.segment_count);
     json.field("translation_error_percent", kitti.translation_error_percent);
     json.field("rotation_error_deg_per_m", kitti.rotation_error_deg_per_m);
+    json.field("translation_error_percent_nominal", kitti.translation_error_percent_nominal);
+    json.field("rotation_error_deg_per_m_nominal", kitti.rotation_error_deg_per_m_nominal);
     json.beginArray("per_length");
     for (const SegmentLengthSummary& row : kitti.per_length)
     {

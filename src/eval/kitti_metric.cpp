@@ -96,6 +96,8 @@ KittiMetricResult computeKittiMetric(const std::vector<Eigen::Isometry3d>& groun
   std::vector<double> sum_translation(lengths.size(), 0.0);
   std::vector<double> sum_rotation(lengths.size(), 0.0);
   std::vector<double> sum_path(lengths.size(), 0.0);
+  double total_translation_nominal = 0.0;  // metres of error per nominal metre, summed
+  double total_rotation_nominal = 0.0;
   for (std::size_t first = 0; usable && first < ground_truth.size(); first += params.step)
   {
     for (std::size_t k = 0; k < lengths.size(); ++k)
@@ -128,6 +130,8 @@ KittiMetricResult computeKittiMetric(const std::vector<Eigen::Isometry3d>& groun
       sum_translation[k] += segment.translation_error;
       sum_rotation[k] += segment.rotation_error;
       sum_path[k] += segment.path_length;
+      total_translation_nominal += error.translation().norm() / lengths[k];
+      total_rotation_nominal += rotationAngle(error.linear()) / lengths[k];
       ++result.per_length[k].segment_count;
     }
   }
@@ -149,6 +153,9 @@ KittiMetricResult computeKittiMetric(const std::vector<Eigen::Isometry3d>& groun
   const double count = static_cast<double>(result.segment_count);
   result.translation_error_percent = result.segment_count > 0 ? 100.0 * total_translation / count : nan;
   result.rotation_error_deg_per_m = result.segment_count > 0 ? kRadToDeg * total_rotation / count : nan;
+  result.translation_error_percent_nominal =
+      result.segment_count > 0 ? 100.0 * total_translation_nominal / count : nan;
+  result.rotation_error_deg_per_m_nominal = result.segment_count > 0 ? kRadToDeg * total_rotation_nominal / count : nan;
   return result;
 }
 

@@ -195,12 +195,37 @@ TEST(KittiMetric, ShortSequenceUsesFractionsOfThePath)
   EXPECT_EQ(long_enough.segment_count, 1u);
 }
 
+TEST(KittiMetric, NominalLengthFiguresDivideByTheNominalLength)
+{
+  // Short sequence, 1 % scale error: divided by the distance covered each segment reads 1 %; the
+  // devkit's divisor, the nominal length, is shorter (the segment overshoots it to the next whole
+  // metre here), so its figure is 1 % x covered / nominal, averaged over the segments.
+  const std::vector<Eigen::Isometry3d> ground_truth = straightTrajectory(64, false);  // 63 m
+  const KittiMetricResult kitti = computeKittiMetric(ground_truth, scaled(ground_truth, 1.01));
+  ASSERT_EQ(kitti.rule, SegmentRule::ShortSequence);
+  double expected = 0.0;
+  for (const SegmentError& segment : kitti.segments)
+    expected += 1.0 * segment.path_length / segment.length;
+  expected /= static_cast<double>(kitti.segments.size());
+  EXPECT_NEAR(kitti.translation_error_percent_nominal, expected, 1e-9);
+  EXPECT_GT(kitti.translation_error_percent_nominal, kitti.translation_error_percent + 0.01);
+  EXPECT_NEAR(kitti.rotation_error_deg_per_m_nominal, 0.0, 1e-9);
+
+  // Under the devkit's own lengths both are the same figure.
+  const std::vector<Eigen::Isometry3d> long_drive = straightTrajectory(1000, true);
+  const KittiMetricResult absolute = computeKittiMetric(long_drive, scaled(long_drive, 1.01));
+  ASSERT_EQ(absolute.rule, SegmentRule::Absolute);
+  EXPECT_NEAR(absolute.translation_error_percent_nominal, absolute.translation_error_percent, 1e-12);
+  EXPECT_NEAR(absolute.rotation_error_deg_per_m_nominal, absolute.rotation_error_deg_per_m, 1e-12);
+}
+
 TEST(KittiMetric, StandingStillHasNoSegments)
 {
   const std::vector<Eigen::Isometry3d> still(20, Eigen::Isometry3d::Identity());
   const KittiMetricResult kitti = computeKittiMetric(still, still);
   EXPECT_EQ(kitti.segment_count, 0u);
   EXPECT_TRUE(std::isnan(kitti.translation_error_percent));
+  EXPECT_TRUE(std::isnan(kitti.translation_error_percent_nominal));
 }
 
 TEST(KittiMetric, RejectsMismatchedOrTooShortTrajectories)

@@ -70,6 +70,11 @@ struct KittiMetricResult
   double translation_error_percent = 0.0;
   /// mean rotational error over all segments of all lengths [deg/m], NaN if no segment exists
   double rotation_error_deg_per_m = 0.0;
+  /// the same means with every segment's error divided by its nominal length, as the devkit does
+  /// (equal to the two above under SegmentRule::Absolute; on a short sequence 3-5 % higher, since
+  /// a segment covers up to one frame's travel more than its nominal length)
+  double translation_error_percent_nominal = 0.0;
+  double rotation_error_deg_per_m_nominal = 0.0;  ///< [deg/m], see translation_error_percent_nominal
   std::vector<SegmentLengthSummary> per_length;  ///< one entry per segment length, in order
   std::vector<SegmentError> segments;            ///< every segment evaluated
 };
