@@ -143,8 +143,11 @@ class BagDeterminism(unittest.TestCase):
                 cls.collector.play = play
             log = os.path.join(work, "play%d.log" % play)
             with open(log, "w") as out:
-                player = subprocess.Popen([program("play", "rosbag"), "--quiet", "--clock", "-d", "0.5", "-r",
-                                           str(rate), bag, "__name:=bag_determinism_player"],
+                # As in bag_regression.py: only the inputs, held until each has a connected
+                # subscriber, then time for the other instances' connections.
+                player = subprocess.Popen([program("play", "rosbag"), "--quiet", "--clock", "--wait-for-subscribers",
+                                           "-d", "1.5", "-r", str(rate), bag, "--topics"] + inputs +
+                                          ["/tf_static", "__name:=bag_determinism_player"],
                                           stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
                 try:
                     player.wait(timeout=600)

@@ -235,9 +235,14 @@ class BagRegression(unittest.TestCase):
 
         # 3. Play. The node must keep up: every image it misses is a dropped frame.
         play_started = time.monotonic()
-        # -d: after advertising each topic, give the subscribers (already registered) time to
-        # connect, or the first frames go out before anyone listens.
-        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "-d", "0.5", "-r", str(rate), bag,
+        # Only what the odometry reads (not the ground truth), so that --wait-for-subscribers can
+        # hold the first message until every topic has a connected subscriber; -d then gives the
+        # other subscribers (the node's connection to a topic our own recorder also reads) time
+        # to connect, or the first frames go out before the node listens: on a loaded machine
+        # connecting took more than 0.5 s.
+        played = inputs + ["/tf_static"] + p("extra_topics", "").split()
+        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "--wait-for-subscribers",
+                                  "-d", "1.5", "-r", str(rate), bag, "--topics"] + played + [
                           "__name:=bag_regression_player"])
         try:
             play.wait(timeout=600)
@@ -291,6 +296,8 @@ class BagRegression(unittest.TestCase):
                          if s in recorder.image_times]
             images = len(recorder.image_times)
             odometry = recorder.odometry_count
+            stamps = sorted(recorder.image_times)
+            missing = [i for i, s in enumerate(stamps) if s not in recorder.odometry_times]
             infos = list(recorder.infos)
         results = {
             "sequence": sequence,
@@ -298,6 +305,7 @@ class BagRegression(unittest.TestCase):
             "images": images,
             "odometry": odometry,
             "dropped": images - odometry,
+            "missing": missing,
             "play_seconds": play_seconds,
             "latency_ms_mean": mean(latencies),
             "latency_ms_median": percentile(latencies, 0.5),
@@ -331,7 +339,9 @@ class BagRegression(unittest.TestCase):
         if max_dropped < 0:
             self.skipTest("~max_dropped < 0: measurement only (%d dropped)" % self.results["dropped"])
         self.assertLessEqual(self.results["dropped"], max_dropped,
-                             "%(images)d images published, %(odometry)d odometry messages" % self.results)
+                             "%d images published, %d odometry messages; no odometry for the images %s (0 = the "
+                             "first: the node was not connected yet)"
+                             % (self.results["images"], self.results["odometry"], self.results["missing"][:20]))
         self.assertGreaterEqual(self.results["images"], 2, "the bag played no images")
 
     def test_translation_error(self):

@@ -87,8 +87,9 @@ public:
   }
 
 private:
+  // ([[maybe_unused]]: gcc 9 warns for the integer instantiation, which does not read it.)
   template <class T>
-  static bool finite(T value)
+  static bool finite([[maybe_unused]] T value)
   {
     if constexpr (std::is_floating_point<T>::value)
       return std::isfinite(value);
