@@ -309,6 +309,7 @@ class BagRegression(unittest.TestCase):
             "play_seconds": play_seconds,
             "latency_ms_mean": mean(latencies),
             "latency_ms_median": percentile(latencies, 0.5),
+            "latency_ms_p99": percentile(latencies, 0.99),
             "latency_ms_max": max(latencies) if latencies else float("nan"),
             "translation_error_percent": evaluation["kitti"]["translation_error_percent"],
             "rotation_error_deg_per_m": evaluation["kitti"]["rotation_error_deg_per_m"],
