@@ -23,7 +23,9 @@ int main(int argc, char** argv)
                    "Parameters: the sections of config/msd_vo.yaml in the private namespace (load them with\n"
                    "rosparam, as launch/stereo_odometry.launch does) and ~odom_frame_id, ~base_frame_id,\n"
                    "~publish_tf, ~invert_tf, ~approximate_sync, ~queue_size, ~path_max_length, ~tf_timeout,\n"
-                   "~mono16_max, ~sync_check_period (s between warnings when no synchronised set arrives).\n"
+                   "~mono16_max, ~sync_check_period (s between warnings when no synchronised set arrives),\n"
+                   "~images_rectified_upstream (the images come from image_proc with the raw camera_info:\n"
+                   "its non-zero D is expected, no warning; stereo_odometry.launch rectify:=true sets it).\n"
                    "The nodelet msd_vo/StereoOdometryNodelet does the same in a manager.\n\n"
                    "Exit status: 0 after shutdown, 1 invalid configuration (the log names the parameter).\n";
       return 0;

@@ -3,6 +3,7 @@
 #include "msd_vo/core/se3.h"
 
 #include <opencv2/imgproc.hpp>
+#include <sensor_msgs/distortion_models.h>
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -131,6 +132,59 @@ std::string checkInfoSize(const sensor_msgs::CameraInfo& info, const sensor_msgs
 bool hasDistortion(const sensor_msgs::CameraInfo& info)
 {
   return std::any_of(info.D.begin(), info.D.end(), [](double d) { return d != 0.0; });
+}
+
+std::string checkRawCalibration(const sensor_msgs::CameraInfo& info)
+{
+  namespace models = sensor_msgs::distortion_models;
+  std::ostringstream why;
+  const std::size_t n = info.D.size();
+  std::size_t needed = 0;
+  const char* names = "";
+  if (info.distortion_model == models::PLUMB_BOB)
+  {
+    needed = 5;
+    names = "k1, k2, p1, p2, k3";
+  }
+  else if (info.distortion_model == models::RATIONAL_POLYNOMIAL)
+  {
+    needed = 8;
+    names = "k1, k2, p1, p2, k3, k4, k5, k6";
+  }
+  else if (info.distortion_model == models::EQUIDISTANT)
+  {
+    needed = 4;
+    names = "k1, k2, k3, k4";
+  }
+  if (needed > 0 && n != 0 && n != needed)
+  {
+    why << "D has " << n << " coefficients, but distortion_model '" << info.distortion_model << "' needs " << needed
+        << " (" << names << "), or none for an undistorted camera; fix the camera's calibration file";
+    return why.str();
+  }
+  if (!std::all_of(info.D.begin(), info.D.end(), [](double d) { return std::isfinite(d); }))
+  {
+    why << "D contains a NaN or infinite value; fix the camera's calibration file";
+    return why.str();
+  }
+
+  const bool r_zero = std::all_of(info.R.begin(), info.R.end(), [](double v) { return v == 0.0; });
+  if (r_zero)
+    return {};
+  const Eigen::Matrix3d R = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(info.R.data());
+  const double orthogonality = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double determinant = R.determinant();
+  // Written so that a NaN fails too.
+  if (!(orthogonality <= kRotationTolerance) || !(std::abs(determinant - 1.0) <= kRotationTolerance))
+  {
+    why << "R is not a rotation (R^T R differs from the identity by " << orthogonality << ", det R = " << determinant
+        << "; both must be within " << kRotationTolerance << " of the identity and +1): R = [";
+    for (std::size_t i = 0; i < info.R.size(); ++i)
+      why << (i == 0 ? "" : (i % 3 == 0 ? "; " : ", ")) << info.R[i];
+    why << "]; publish the rectification rotation of the calibration (identity for a camera that is not rectified)";
+    return why.str();
+  }
+  return {};
 }
 
 bool isSupportedEncoding(const std::string& encoding)

@@ -273,6 +273,7 @@ ParameterReport loadParameters(const ros::NodeHandle& private_nh, StereoOdometry
   reader.read("path_max_length", wrapper.path_max_length);
   reader.read("tf_timeout", wrapper.tf_timeout);
   reader.read("mono16_max", wrapper.mono16_max);
+  reader.read("images_rectified_upstream", wrapper.images_rectified_upstream);
   reader.read("sync_check_period", wrapper.sync_check_period);
   DiagnosticsParams& diagnostics = wrapper.diagnostics;
   reader.read("diagnostics/period", diagnostics.period);
@@ -317,6 +318,7 @@ std::string formatParameters(const RosWrapperParams& p)
       << "path_max_length: " << p.path_max_length << "\n"
       << "tf_timeout: " << p.tf_timeout << "\n"
       << "mono16_max: " << p.mono16_max << "\n"
+      << "images_rectified_upstream: " << (p.images_rectified_upstream ? "true" : "false") << "\n"
       << "sync_check_period: " << p.sync_check_period << "\n"
       << "diagnostics/period: " << p.diagnostics.period << "\n"
       << "diagnostics/min_rate: " << p.diagnostics.min_rate << "\n"

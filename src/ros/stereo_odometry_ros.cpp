@@ -197,12 +197,32 @@ void StereoOdometryRos::stereoCallback(const sensor_msgs::ImageConstPtr& left,
     publishRejected(info_header, bad);
     return;
   }
-  if (!distortion_warned_ && (hasDistortion(*left_info) || hasDistortion(*right_info)))
+  // D and R are not used, but a broken one says that the calibration cannot be trusted.
+  bad = checkRawCalibration(*left_info);
+  std::string info_side = "left camera_info on " + left_info_sub_.getTopic();
+  if (bad.empty())
+  {
+    bad = checkRawCalibration(*right_info);
+    info_side = "right camera_info on " + right_info_sub_.getTopic();
+  }
+  if (!bad.empty())
+  {
+    bad = info_side + ": " + bad;
+    ROS_ERROR_THROTTLE_NAMED(kThrottle, name_, "%s; no odometry until the calibration is fixed", bad.c_str());
+    publishRejected(info_header, bad);
+    return;
+  }
+  // Rectified by image_proc, the images come with the raw camera's camera_info: its D is that of
+  // the raw image and expected. Otherwise a D means that the images may well be raw ones.
+  if (!distortion_warned_ && !ros_params_.images_rectified_upstream &&
+      (hasDistortion(*left_info) || hasDistortion(*right_info)))
   {
     distortion_warned_ = true;
     ROS_WARN_NAMED(name_,
                    "%s or %s has non-zero distortion coefficients D: msd_vo needs rectified images (e.g. "
-                   "stereo_image_proc's image_rect) and ignores D. If the images are rectified, set D to zeros.",
+                   "image_proc's image_rect: stereo_odometry.launch rectify:=true) and ignores D. If the images "
+                   "are rectified by image_proc or stereo_image_proc (whose camera_info keeps the raw camera's D), "
+                   "set ~images_rectified_upstream to true; if they are rectified otherwise, set D to zeros.",
                    left_info_sub_.getTopic().c_str(), right_info_sub_.getTopic().c_str());
   }
 

@@ -154,6 +154,86 @@ TEST(CameraInfo, DistortionIsDetected)
   EXPECT_TRUE(msd_vo::hasDistortion(info));
 }
 
+TEST(CameraInfo, DistortionOfTheModelsLengthOrNoneIsAccepted)
+{
+  sensor_msgs::CameraInfo info = kittiInfo(false);  // D empty, R all zero: as common KITTI converters write it
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  info.distortion_model = "plumb_bob";
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  info.D = { -0.28, 0.07, 1e-4, -2e-4, 0.0 };
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  info.distortion_model = "rational_polynomial";
+  info.D = { -0.28, 0.07, 1e-4, -2e-4, 0.0, 0.01, 0.0, 0.0 };
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  info.distortion_model = "equidistant";
+  info.D = { 0.1, 0.01, 0.0, 0.0 };
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  info.distortion_model = "some_model_of_a_driver";  // unknown models are not checked
+  info.D = { 1.0, 2.0, 3.0 };
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+}
+
+TEST(CameraInfo, DistortionOfTheWrongLengthIsRejectedNamingTheModel)
+{
+  const struct
+  {
+    const char* model;
+    std::size_t size;
+    const char* expected;
+  } cases[] = { { "plumb_bob", 4, "D has 4 coefficients, but distortion_model 'plumb_bob' needs 5" },
+                { "plumb_bob", 8, "D has 8 coefficients, but distortion_model 'plumb_bob' needs 5" },
+                { "rational_polynomial", 5,
+                  "D has 5 coefficients, but distortion_model 'rational_polynomial' needs 8" },
+                { "equidistant", 5, "D has 5 coefficients, but distortion_model 'equidistant' needs 4" } };
+  for (const auto& c : cases)
+  {
+    sensor_msgs::CameraInfo info = kittiInfo(false);
+    info.distortion_model = c.model;
+    info.D.assign(c.size, 0.01);
+    const std::string why = msd_vo::checkRawCalibration(info);
+    EXPECT_NE(why.find(c.expected), std::string::npos) << why;
+  }
+  sensor_msgs::CameraInfo info = kittiInfo(false);
+  info.distortion_model = "plumb_bob";
+  info.D = { -0.2, std::nan(""), 0.0, 0.0, 0.0 };
+  EXPECT_NE(msd_vo::checkRawCalibration(info).find("D contains a NaN"), std::string::npos);
+}
+
+TEST(CameraInfo, RectificationMustBeARotationOrAllZero)
+{
+  sensor_msgs::CameraInfo info = kittiInfo(false);
+  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.7 * kPi / 180.0, Eigen::Vector3d(0.3, 1.0, -0.2).normalized())
+                                       .toRotationMatrix();
+  for (int r = 0; r < 3; ++r)
+  {
+    for (int c = 0; c < 3; ++c)
+      info.R[static_cast<std::size_t>(3 * r + c)] = rotation(r, c);
+  }
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+  // Printed with 6 decimals, as some calibration files are: still a rotation.
+  for (double& v : info.R)
+    v = std::round(v * 1e6) / 1e6;
+  EXPECT_EQ(msd_vo::checkRawCalibration(info), "");
+
+  sensor_msgs::CameraInfo scaled = info;
+  for (double& v : scaled.R)
+    v *= 1.01;
+  EXPECT_NE(msd_vo::checkRawCalibration(scaled).find("R is not a rotation"), std::string::npos);
+
+  sensor_msgs::CameraInfo mirrored = kittiInfo(false);
+  mirrored.R = { -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };  // orthonormal, det -1
+  const std::string why = msd_vo::checkRawCalibration(mirrored);
+  EXPECT_NE(why.find("det R = -1"), std::string::npos) << why;
+
+  sensor_msgs::CameraInfo sheared = kittiInfo(false);
+  sheared.R = { 1.0, 0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 };  // det +1, not orthonormal
+  EXPECT_NE(msd_vo::checkRawCalibration(sheared).find("R is not a rotation"), std::string::npos);
+
+  sensor_msgs::CameraInfo nan = info;
+  nan.R[4] = std::nan("");
+  EXPECT_NE(msd_vo::checkRawCalibration(nan).find("R is not a rotation"), std::string::npos);
+}
+
 TEST(Encodings, Mono8IsSharedWithoutCopy)
 {
   sensor_msgs::ImagePtr msg = makeImage(sensor_msgs::image_encodings::MONO8, 8, 4, 1, 1);

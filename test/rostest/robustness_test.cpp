@@ -742,6 +742,20 @@ TEST_F(RobustnessTest, DistortionWarnsOnceAndIsTracked)
   EXPECT_EQ(countLog(mark, rosgraph_msgs::Log::WARN, "non-zero distortion"), 1u) << "warned more than once";
 }
 
+TEST_F(RobustnessTest, DistortionOfTheWrongLengthIsRejected)
+{
+  expectRejected([](StereoSet& s) { s.left_info->D = { -0.17, 0.02, 0.0, 0.0 }; }, "D has 4 coefficients",
+                 rosgraph_msgs::Log::ERROR,
+                 { "D has 4 coefficients, but distortion_model 'plumb_bob' needs 5", stereo_ + "/left/camera_info" });
+}
+
+TEST_F(RobustnessTest, RectificationThatIsNoRotationIsRejected)
+{
+  expectRejected([](StereoSet& s) { s.right_info->R = { 1.0, 0.2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0 }; },
+                 "R is not a rotation", rosgraph_msgs::Log::ERROR,
+                 { "R is not a rotation", stereo_ + "/right/camera_info" });
+}
+
 // ---------------------------------------------------------------------------------------------
 // Streams
 

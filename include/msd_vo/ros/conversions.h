@@ -66,6 +66,24 @@ std::string checkInfoSize(const sensor_msgs::CameraInfo& info, const sensor_msgs
 /// @brief True when a distortion coefficient of @p info is non-zero (the image is then not rectified).
 bool hasDistortion(const sensor_msgs::CameraInfo& info);
 
+/// Largest deviation of R^T R from the identity, and of det R from +1, that checkRawCalibration()
+/// accepts: calibration files store R with 6 to 9 digits, a matrix that is no rotation is off by far more.
+constexpr double kRotationTolerance = 1e-3;
+
+/**
+ * @brief Checks the fields of a camera_info that describe the raw camera: D and R.
+ *
+ * msd_vo reads P only, but a D of the wrong length for its distortion_model or an R that is no
+ * rotation is a broken calibration (a rectifier such as image_proc would fail or warp the image with
+ * it), so such a set is rejected rather than trusted. D: empty (no distortion) or exactly 5 values
+ * for plumb_bob, 8 for rational_polynomial, 4 for equidistant; other models are not checked. R: all
+ * zero (not filled in, as K by some KITTI converters), or a rotation: R^T R = I and det R = +1
+ * within kRotationTolerance, every entry finite.
+ * @param info a left or right camera_info
+ * @return empty when usable, otherwise a sentence naming the field, the values found and what to fix
+ */
+std::string checkRawCalibration(const sensor_msgs::CameraInfo& info);
+
 /// @brief True for the encodings toMono8() accepts.
 bool isSupportedEncoding(const std::string& encoding);
 

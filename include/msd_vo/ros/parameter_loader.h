@@ -24,6 +24,10 @@ struct RosWrapperParams
   int path_max_length = 2000;               ///< poses kept in ~path, the oldest dropped first (0 = all) [poses], 0..1e6
   double tf_timeout = 0.5;                  ///< wait for the base <- camera transform at the first frame [s], 0..60
   double mono16_max = 65535.0;              ///< mono16 value shown as white (4095 for 12-bit cameras), 1..65535
+  /// The images were rectified from raw ones by image_proc / stereo_image_proc, and the camera_info
+  /// that comes with them is the raw camera's (D and R of the raw image, P of the rectified one):
+  /// a non-zero D is then expected and not warned about. stereo_odometry.launch sets it with rectify:=true.
+  bool images_rectified_upstream = false;
   /// Wall time without a synchronised stereo set (while some inputs arrive) before the warning that
   /// names the topics that do arrive [s], (0, 3600]
   double sync_check_period = 15.0;
