@@ -49,6 +49,8 @@
   <exec_depend>rosbash</exec_depend>
   <exec_depend>rviz</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
+  <!-- stereo_odometry.launch rectify:=true loads image_proc/rectify nodelets -->
+  <exec_depend>image_proc</exec_depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>

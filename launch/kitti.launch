@@ -16,6 +16,10 @@
       topics:="/kitti/camera_gray_left/image_raw /kitti/camera_gray_left/camera_info
                /kitti/camera_gray_right/image_raw /kitti/camera_gray_right/camera_info /tf_static"
 
+  A bag of raw images (kitti_to_bag of a make_synthetic_sequence raw folder: /stereo/.../image_raw
+  with the raw camera_info) is rectified on the way by image_proc (stereo_odometry.launch rectify):
+    roslaunch msd_vo kitti.launch bag:=$PWD/raw.bag rectify:=true
+
   rviz (config/rviz/kitti.rviz, fixed frame odom) shows the odometry path (red), the
   ground truth path of bags that have /ground_truth/path (green), the odometry arrows,
   the inlier points and the left image with the tracked features.
@@ -33,10 +37,13 @@
   <arg name="config" default="$(find msd_vo)/config/msd_vo.yaml" doc="YAML file of pipeline parameters"/>
   <arg name="standalone" default="false" doc="run stereo_odometry_node instead of the nodelet"/>
   <arg name="base_frame_id" default="base_link" doc="the odometry's robot frame (parent of the camera in tf)"/>
+  <arg name="rectify" default="false"
+       doc="the bag's images are raw (image_raw + the raw camera_info): rectify them with image_proc first"/>
+  <arg name="image" value="$(eval 'image_raw' if rectify else 'image_rect')"/>
 
   <!-- Topics in the bag; the defaults are kitti_to_bag's. -->
-  <arg name="left_image" default="/stereo/left/image_rect" doc="rectified left image topic in the bag"/>
-  <arg name="right_image" default="/stereo/right/image_rect" doc="rectified right image topic in the bag"/>
+  <arg name="left_image" default="/stereo/left/$(arg image)" doc="left image topic in the bag (raw with rectify)"/>
+  <arg name="right_image" default="/stereo/right/$(arg image)" doc="right image topic in the bag (raw with rectify)"/>
   <arg name="left_info" default="/stereo/left/camera_info" doc="left camera_info topic in the bag"/>
   <arg name="right_info" default="/stereo/right/camera_info" doc="right camera_info topic in the bag"/>
 
@@ -49,8 +56,8 @@
   <node pkg="rosbag" type="play" name="player" output="screen"
         launch-prefix="bash -c 'sleep $(arg delay); exec &quot;$0&quot; &quot;$@&quot;'"
         args="$(arg bag) --clock -r $(arg rate) -s $(arg start) $(arg loop_option) $(arg play_args) $(arg topics_option)">
-    <remap from="$(arg left_image)" to="/stereo/left/image_rect"/>
-    <remap from="$(arg right_image)" to="/stereo/right/image_rect"/>
+    <remap from="$(arg left_image)" to="/stereo/left/$(arg image)"/>
+    <remap from="$(arg right_image)" to="/stereo/right/$(arg image)"/>
     <remap from="$(arg left_info)" to="/stereo/left/camera_info"/>
     <remap from="$(arg right_info)" to="/stereo/right/camera_info"/>
   </node>
@@ -58,6 +65,7 @@
   <include file="$(find msd_vo)/launch/stereo_odometry.launch">
     <arg name="stereo" value="stereo"/>
     <arg name="image" value="image_rect"/>
+    <arg name="rectify" value="$(arg rectify)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="standalone" value="$(arg standalone)"/>
     <arg name="base_frame_id" value="$(arg base_frame_id)"/>

@@ -33,6 +33,10 @@ ROSDEP_KEYS_TO_DEBIAN=(
   "cv_bridge=libcv-bridge-dev"
   "image_transport=libimage-transport-dev"
   "image_geometry=libimage-geometry-dev"
+  # the image_proc/rectify nodelet of stereo_odometry.launch rectify:=true: its plugin library
+  # libimage_proc.so is in the -dev package, its package.xml (how rospack and pluginlib find it) in
+  # ros-image-proc, which Debian 11's -dev package (1.15.2) does not pull in; Debian 12's does (1.17.0)
+  "image_proc=libimage-proc-dev ros-image-proc"
   "message_filters=libmessage-filters-dev"
   "sensor_msgs=libsensor-msgs-dev ros-sensor-msgs python3-sensor-msgs"
   "nav_msgs=libnav-msgs-dev ros-nav-msgs python3-nav-msgs"

@@ -57,6 +57,15 @@ TEST(Scripts, FusionExampleLaunchLoadsWithTheGuidesParameters)
   EXPECT_EQ(run.code, 0) << run.output;
 }
 
+TEST(Scripts, RectifyLaunchPutsTheRectifiersIntoTheOdometrysManager)
+{
+  const ScriptRun run = runScript("test_launch_rectify.sh");
+  if (run.code == 77)
+    GTEST_SKIP() << run.output;
+  std::cout << run.output;
+  EXPECT_EQ(run.code, 0) << run.output;
+}
+
 TEST(Scripts, PythonFilesParseWithPython38)
 {
   const ScriptRun run = runScript("test_python_versions.sh");
