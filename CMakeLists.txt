@@ -37,7 +37,7 @@ find_package(catkin REQUIRED COMPONENTS ${MSD_VO_ROS_COMPONENTS})
 
 # The kd-tree matcher uses FLANN as shipped in OpenCV (opencv2/flann): see circle_matcher.cpp
 # for why not the stand-alone libflann.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d flann calib3d)
 # SIFT (descriptor/type: sift, the descriptor study) is in features2d from OpenCV 4.4 on; before
 # that (Ubuntu 20.04 has 4.2) only in opencv_contrib's xfeatures2d (Ubuntu: libopencv-contrib-dev),
 # and there among the non-free algorithms. Without it the core is built without SIFT and refuses
@@ -262,6 +262,13 @@ if(YAML_CPP_INCLUDE_DIR)
   target_include_directories(msd_vo_dataset PRIVATE ${YAML_CPP_INCLUDE_DIR})
 endif()
 
+# >>> dataset: raw cameras (make_synthetic_sequence --raw, kitti_to_bag's raw topics)
+# The lens model and the resampling are OpenCV's (calib3d: undistortPoints, initUndistortRectifyMap);
+# the calibration files are camera_info YAML (yaml-cpp, as above).
+target_sources(msd_vo_dataset PRIVATE src/dataset/camera_info_file.cpp src/dataset/raw_stereo_rig.cpp)
+target_link_libraries(msd_vo_dataset PUBLIC opencv_calib3d)
+# <<< dataset: raw cameras
+
 add_executable(kitti_odometry tools/kitti_odometry.cpp)
 target_link_libraries(kitti_odometry msd_vo_dataset msd_vo_eval Boost::program_options)
 install(TARGETS kitti_odometry RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -389,6 +396,7 @@ if(CATKIN_ENABLE_TESTING)
     test/dataset/test_pose_file.cpp
     test/dataset/test_synthetic_world.cpp
     test/dataset/test_synthetic_sequence.cpp
+    test/dataset/test_raw_stereo_rig.cpp
     test/dataset/test_real_data.cpp)
   target_link_libraries(msd_vo_dataset_test msd_vo_dataset opencv_imgcodecs Threads::Threads)
   # <<< tests: dataset

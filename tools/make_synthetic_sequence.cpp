@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -44,9 +46,36 @@ void printUsage(std::ostream& out, const po::options_description& options)
          "of frame i in the frame of camera 0). Same options, same files, byte for byte.\n"
          "A smaller or larger image is a centred crop of the default camera unless\n"
          "--cx/--cy are given.\n\n"
+         "--raw: the same drive seen by raw cameras instead: a wide-angle plumb_bob lens\n"
+         "each (k1 -0.28 / -0.27, k2 0.075 / 0.07, p1, p2 below 1e-3), focal length 0.9 x\n"
+         "fx, the principal point a few px off and a rectification rotation R of about\n"
+         "0.7 deg per camera. image_0/ and image_1/ then hold the raw images; their\n"
+         "calibration is in OUTPUT_DIR/camera_info_0.yaml and camera_info_1.yaml (the YAML of\n"
+         "ROS camera calibration files: K, D, R, P; P = calib.txt's P0 / P1). calib.txt and\n"
+         "poses.txt stay those of the rectified pair: image_proc's rectification of the raw\n"
+         "images with that calibration gives the rectified view back, without black borders\n"
+         "(rendered wider, then resampled through the lens with OpenCV). kitti_to_bag writes\n"
+         "such a folder as image_raw topics with the full camera_info.\n\n"
       << options
       << "\nExit status: 0 done, 1 error (message on stderr), 2 bad arguments, 130 / 143 interrupted by\n"
          "SIGINT / SIGTERM (OUTPUT_DIR then has no calib.txt and times.txt: not a readable sequence).\n";
+}
+
+/// The summary lines of --raw: the lenses, rotations and how much of each image is covered.
+void printRawCameras(const msd_vo::SyntheticSequenceOptions& options)
+{
+  const msd_vo::RawStereoRig rig(options.camera, cv::Size(options.width, options.height), options.raw_camera);
+  for (int i = 0; i < 2; ++i)
+  {
+    const msd_vo::CameraInfoCalibration& c = rig.calibration(i);
+    const std::array<double, 3>& r = options.raw_camera.rotation_deg[static_cast<std::size_t>(i)];
+    std::printf("  raw %-5s    %s: plumb_bob D [%.3g, %.3g, %.2g, %.2g, %.2g], fx %.3f cx %.3f cy %.3f px, R %.2f deg; "
+                "rendered %dx%d px, raw image covered %.1f %%, rectified %.1f %%\n",
+                i == 0 ? "left" : "right", msd_vo::cameraInfoFileName(i).c_str(), c.D[0], c.D[1], c.D[2], c.D[3],
+                c.D[4], c.K[0], c.K[2], c.K[5], std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]),
+                rig.renderSize(i).width, rig.renderSize(i).height, 100.0 * rig.rawCoverage(i),
+                100.0 * rig.rectifiedCoverage(i));
+  }
 }
 
 }  // namespace
@@ -85,6 +114,8 @@ static int run(int argc, char** argv)
     ("gain", po::value<double>(&gain)->default_value(gain, shortText(gain)),
      "per-image gain variation, uniform in [1-g, 1+g], left and right independent")
     ("no-photometric", "ideal images: no noise, blur or gain changes")
+    ("raw", "raw (distorted, unrectified) images and their calibration camera_info_0.yaml, camera_info_1.yaml "
+     "(see above)")
     ("threads", po::value<int>(&options.render.threads)->default_value(options.render.threads),
      "render threads, 0: one per core (the images do not depend on it)")
     ("force", "overwrite OUTPUT_DIR when it is not empty")
@@ -125,6 +156,7 @@ static int run(int argc, char** argv)
   options.photometric.noise_sigma = noise;
   options.photometric.blur_sigma = blur;
   options.photometric.gain_variation = gain;
+  options.raw = vm.count("raw") > 0;
   const std::string why = options.validate();
   if (!why.empty())
   {
@@ -178,6 +210,10 @@ static int run(int argc, char** argv)
                   summary.path_length, summary.duration, options.rate,
                   summary.duration > 0.0 ? summary.path_length / summary.duration : 0.0, summary.stationary_frames);
       std::printf("  scene        %zu boxes and cylinders, seed %u\n", summary.primitives, options.seed);
+      if (options.raw)
+      {
+        printRawCameras(options);
+      }
       if (options.photometric.enabled)
       {
         std::printf("  photometric  noise %.2f grey levels, blur %.2f px, gain +-%.1f %%\n", noise, blur, 100.0 * gain);

@@ -1,6 +1,7 @@
 #include "msd_vo/dataset/synthetic_sequence.h"
 
 #include "msd_vo/dataset/atomic_file.h"
+#include "msd_vo/dataset/camera_info_file.h"
 #include "msd_vo/dataset/kitti_sequence.h"
 #include "msd_vo/dataset/number_text.h"
 #include "msd_vo/dataset/pose_file.h"
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -198,6 +200,10 @@ StereoCamera SyntheticSequenceOptions::kittiCamera()
 
 std::string SyntheticSequenceOptions::validate() const
 {
+  if (raw && !raw_camera.validate().empty())
+  {
+    return raw_camera.validate();
+  }
   std::ostringstream why;
   const TrajectoryParams& t = trajectory;
   if (width < 16 || height < 16)
@@ -587,6 +593,26 @@ void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOp
                            imageSeed(options.seed, index, 1U));
 }
 
+void renderRawSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
+                             const SyntheticTrajectory& trajectory, const RawStereoRig& rig, std::size_t index,
+                             cv::Mat& left, cv::Mat& right)
+{
+  if (index >= trajectory.T_world_left.size())
+  {
+    throw std::out_of_range("renderRawSyntheticFrame: frame " + std::to_string(index) + " is not in the trajectory");
+  }
+  const Eigen::Isometry3d& T_world_left = trajectory.T_world_left[index];
+  const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(options.camera.baseline, 0.0, 0.0);
+  const Eigen::Isometry3d* poses[2] = { &T_world_left, &T_world_right };
+  cv::Mat* images[2] = { &left, &right };
+  for (int i = 0; i < 2; ++i)
+  {
+    const cv::Mat rendered = world.renderView(rig.renderCamera(i), *poses[i], rig.renderSize(i));
+    *images[i] = applyPhotometric(rig.rawFromRendered(rendered, i), options.photometric,
+                                  imageSeed(options.seed, index, static_cast<std::uint32_t>(i)));
+  }
+}
+
 SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
                                                 bool force,
                                                 const std::function<void(std::size_t, std::size_t)>& progress)
@@ -632,8 +658,25 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
     }
   }
 
+  // A raw sequence's calibration files, like calib.txt, come after the last image.
+  for (int camera = 0; camera < 2; ++camera)
+  {
+    fs::remove(root / cameraInfoFileName(camera), error);
+    if (error)
+    {
+      throw std::runtime_error("cannot remove the old '" + (root / cameraInfoFileName(camera)).string() +
+                               "': " + error.message());
+    }
+  }
+
   const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
   const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
+  std::unique_ptr<RawStereoRig> raw_rig;
+  if (options.raw)
+  {
+    raw_rig = std::make_unique<RawStereoRig>(options.camera, cv::Size(options.width, options.height),
+                                             options.raw_camera);
+  }
   const std::size_t count = trajectory.T_world_left.size();
   // Fast zlib level with run-length matching: quicker and smaller than the defaults on noisy images.
   const std::vector<int> png = { cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY,
@@ -642,7 +685,14 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
   {
     cv::Mat left;
     cv::Mat right;
-    renderSyntheticFrame(world, options, trajectory, i, left, right);
+    if (raw_rig)
+    {
+      renderRawSyntheticFrame(world, options, trajectory, *raw_rig, i, left, right);
+    }
+    else
+    {
+      renderSyntheticFrame(world, options, trajectory, i, left, right);
+    }
     const auto writeImage = [&png](const std::string& path, const cv::Mat& image) {
       writeFileAtomically(path, [&](const std::string& temporary) { return cv::imwrite(temporary, image, png); });
     };
@@ -696,6 +746,13 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
     times.commit();
   }
   writePoseFile((root / "poses.txt").string(), trajectory.groundTruth());
+  if (raw_rig)
+  {
+    for (int camera = 0; camera < 2; ++camera)
+    {
+      writeCameraInfoFile((root / cameraInfoFileName(camera)).string(), raw_rig->calibration(camera));
+    }
+  }
 
   if (force)
   {

@@ -2,6 +2,7 @@
 #define MSD_VO_DATASET_SYNTHETIC_SEQUENCE_H
 
 #include "msd_vo/core/stereo_camera.h"
+#include "msd_vo/dataset/raw_stereo_rig.h"
 #include "msd_vo/dataset/synthetic_world.h"
 
 #include <Eigen/Geometry>
@@ -64,6 +65,10 @@ struct SyntheticSequenceOptions
   TrajectoryParams trajectory;
   TownParams town;
   RenderParams render;
+  /// Write the images of raw cameras (RawStereoRig: wide-angle distortion, rectification rotation)
+  /// instead of the rectified ones, and their calibration files (camera_info_0.yaml, _1.yaml).
+  bool raw = false;
+  RawCameraParams raw_camera;  ///< the raw cameras, when raw
 
   /// @brief The KITTI odometry sequence 00 camera.
   static StereoCamera kittiCamera();
@@ -119,6 +124,17 @@ cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, 
 void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
                           const SyntheticTrajectory& trajectory, std::size_t index, cv::Mat& left, cv::Mat& right);
 
+/**
+ * @brief Renders stereo frame @p index as the raw cameras of @p rig see it (the rectified scene
+ *        resampled through their lens and rotation, RawStereoRig::rawFromRendered), then applies the
+ *        photometric effects (noise on the raw pixels, as a sensor has it); as written with options.raw.
+ * @param rig made for options.camera and the options' image size
+ * @param left, right receive CV_8UC1 images of options.width x options.height
+ */
+void renderRawSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
+                             const SyntheticTrajectory& trajectory, const RawStereoRig& rig, std::size_t index,
+                             cv::Mat& left, cv::Mat& right);
+
 /// @brief What writeSyntheticSequence produced.
 struct SyntheticSequenceSummary
 {
@@ -133,6 +149,9 @@ struct SyntheticSequenceSummary
 /**
  * @brief Writes a synthetic sequence in the KITTI odometry layout (see KittiSequence):
  *        image_0/, image_1/ (PNG), calib.txt, times.txt and poses.txt (ground truth), each file atomically.
+ *        With options.raw the images are those of the raw cameras, and camera_info_0.yaml and
+ *        camera_info_1.yaml (writeCameraInfoFile) hold their calibration; calib.txt and the ground
+ *        truth stay those of the rectified pair.
  * @param directory output folder, created if needed
  * @param options the sequence
  * @param force overwrite a non-empty folder (stale images beyond the new frame count are removed)
