@@ -1,8 +1,11 @@
 // kitti_to_bag: writes a KITTI odometry folder (real or synthetic) as a ROS bag that the
 // stereo odometry node can play: rectified mono8 images, camera_info, the static camera
-// transform and, when poses.txt exists, the ground truth as a path for rviz.
+// transform and, when poses.txt exists, the ground truth as a path for rviz. A folder of raw
+// images (make_synthetic_sequence --raw: camera_info_0.yaml, camera_info_1.yaml) becomes
+// image_raw topics with the full raw camera_info, for image_proc to rectify.
 
 #include "interruption.h"
+#include "msd_vo/dataset/camera_info_file.h"
 #include "msd_vo/dataset/kitti_sequence.h"
 
 #include <cv_bridge/cv_bridge.h>
@@ -25,7 +28,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -52,6 +57,8 @@ struct BagOptions
   std::size_t frames = 0;                           ///< frames to write, 0 = all
   double start_time = 100.0;                        ///< stamp of frame 0 [s]
   bool camera_is_base = false;                      ///< no static transform, the image frame is the base frame
+  bool raw = false;                                 ///< raw images: image_raw topics, camera_info from raw_cameras
+  std::array<msd_vo::CameraInfoCalibration, 2> raw_cameras;  ///< camera_info_0.yaml, _1.yaml of the folder
   std::string topic_namespace = "/stereo";          ///< prefix of the image and camera_info topics
   std::string left_frame = "camera_left_optical";   ///< frame_id of the left image and camera_info
   std::string right_frame = "camera_right_optical"; ///< frame_id of the right image and camera_info
@@ -82,6 +89,13 @@ const char* const kUsage =
     "        the ground truth of base_link in 'odom' (odom = base_link at frame 0), in\n"
     "        the same frames as the node's ~odometry and ~path; no tf, so base_link keeps\n"
     "        one parent (the odometry's odom -> base_link).\n"
+    "Raw images: when SEQUENCE_DIR also holds camera_info_0.yaml and camera_info_1.yaml\n"
+    "(ROS camera calibration YAML of the raw cameras, as make_synthetic_sequence --raw\n"
+    "writes them), the images are taken as raw and written automatically as\n"
+    "  NS/left/image_raw, NS/right/image_raw        sensor_msgs/Image, mono8, unrectified\n"
+    "  NS/left/camera_info, NS/right/camera_info    the files' D, K, R, P and distortion_model\n"
+    "        (P must be calib.txt's P0 / P1, the size the images')\n"
+    "for image_proc/rectify (roslaunch msd_vo stereo_odometry.launch rectify:=true).\n"
     "With --camera-is-base the images are in frame base_link (the base is the left camera,\n"
     "optical axes: z forward, y down), no tf_static is written, and the ground truth is\n"
     "poses.txt itself.\n"
@@ -127,6 +141,70 @@ sensor_msgs::CameraInfo makeCameraInfo(const msd_vo::StereoCamera& camera, const
   const double tx = right ? -camera.fx * camera.baseline : 0.0;
   info.P = { camera.fx, 0.0, camera.cx, tx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
   return info;
+}
+
+sensor_msgs::CameraInfo rawCameraInfo(const msd_vo::CameraInfoCalibration& calibration)
+{
+  sensor_msgs::CameraInfo info;
+  info.width = static_cast<std::uint32_t>(calibration.width);
+  info.height = static_cast<std::uint32_t>(calibration.height);
+  info.distortion_model = calibration.distortion_model;
+  info.D = calibration.D;
+  std::copy(calibration.K.begin(), calibration.K.end(), info.K.begin());
+  std::copy(calibration.R.begin(), calibration.R.end(), info.R.begin());
+  std::copy(calibration.P.begin(), calibration.P.end(), info.P.begin());
+  return info;
+}
+
+/**
+ * Reads SEQUENCE_DIR/camera_info_{0,1}.yaml when both are there (a folder of raw images): @p options
+ * gets raw = true and the calibrations. Their P and size must be those of calib.txt and the images.
+ * @throws std::runtime_error naming the file when only one is there or one disagrees
+ */
+void loadRawCalibration(const std::string& directory, const msd_vo::KittiSequence& sequence, BagOptions& options)
+{
+  std::array<std::string, 2> paths;
+  std::array<bool, 2> present{};
+  for (int i = 0; i < 2; ++i)
+  {
+    paths[static_cast<std::size_t>(i)] = directory + "/" + msd_vo::cameraInfoFileName(i);
+    struct stat status;
+    present[static_cast<std::size_t>(i)] = ::stat(paths[static_cast<std::size_t>(i)].c_str(), &status) == 0;
+  }
+  if (!present[0] && !present[1])
+  {
+    return;
+  }
+  if (!present[0] || !present[1])
+  {
+    throw std::runtime_error(paths[present[0] ? 0 : 1] + " is there but " + paths[present[0] ? 1 : 0] +
+                             " is not: a folder of raw images needs the calibration of both cameras");
+  }
+  const msd_vo::StereoCamera& camera = sequence.camera();
+  for (int i = 0; i < 2; ++i)
+  {
+    const msd_vo::CameraInfoCalibration c = msd_vo::readCameraInfoFile(paths[static_cast<std::size_t>(i)]);
+    if (c.width != sequence.imageSize().width || c.height != sequence.imageSize().height)
+    {
+      throw std::runtime_error(paths[static_cast<std::size_t>(i)] + " is for " + std::to_string(c.width) + "x" +
+                               std::to_string(c.height) + " px images, but the images are " +
+                               std::to_string(sequence.imageSize().width) + "x" +
+                               std::to_string(sequence.imageSize().height) + " px");
+    }
+    // calib.txt's P0 / P1 and the file's P are the same rectified projection (both written with 13 digits).
+    const sensor_msgs::CameraInfo expected = makeCameraInfo(camera, sequence.imageSize(), i == 1);
+    for (std::size_t k = 0; k < c.P.size(); ++k)
+    {
+      if (!(std::abs(c.P[k] - expected.P[k]) <= 1e-9 * (1.0 + std::abs(expected.P[k]))))
+      {
+        throw std::runtime_error(paths[static_cast<std::size_t>(i)] + ": projection_matrix[" + std::to_string(k) +
+                                 "] = " + std::to_string(c.P[k]) + ", but calib.txt's P" + std::to_string(i) +
+                                 " gives " + std::to_string(expected.P[k]) + ": the two calibrations disagree");
+      }
+    }
+    options.raw_cameras[static_cast<std::size_t>(i)] = c;
+  }
+  options.raw = true;
 }
 
 geometry_msgs::TransformStamped makeTransform(const Eigen::Isometry3d& parent_from_child, const ros::Time& stamp,
@@ -263,13 +341,20 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
       options.camera_is_base ? Eigen::Isometry3d::Identity() : baseFromOpticalCamera();
   const ros::Time start(options.start_time);
 
-  const std::string left_image_topic = joinTopic(options.topic_namespace, "left/image_rect");
-  const std::string right_image_topic = joinTopic(options.topic_namespace, "right/image_rect");
+  const std::string left_image_topic =
+      joinTopic(options.topic_namespace, options.raw ? "left/image_raw" : "left/image_rect");
+  const std::string right_image_topic =
+      joinTopic(options.topic_namespace, options.raw ? "right/image_raw" : "right/image_rect");
   const std::string left_info_topic = joinTopic(options.topic_namespace, "left/camera_info");
   const std::string right_info_topic = joinTopic(options.topic_namespace, "right/camera_info");
 
   sensor_msgs::CameraInfo left_info = makeCameraInfo(camera, sequence.imageSize(), false);
   sensor_msgs::CameraInfo right_info = makeCameraInfo(camera, sequence.imageSize(), true);
+  if (options.raw)
+  {
+    left_info = rawCameraInfo(options.raw_cameras[0]);
+    right_info = rawCameraInfo(options.raw_cameras[1]);
+  }
   left_info.header.frame_id = left_frame;
   right_info.header.frame_id = options.right_frame;
 
@@ -456,6 +541,7 @@ static int run(int argc, char** argv)
   try
   {
     const msd_vo::KittiSequence sequence(sequence_dir);
+    loadRawCalibration(sequence_dir, sequence, options);
     const BagSummary summary = writeBag(sequence, output, options);
     if (!options.quiet)
     {
@@ -463,8 +549,19 @@ static int run(int argc, char** argv)
       const std::string left_frame = options.camera_is_base ? options.base_frame : options.left_frame;
       std::printf("wrote %zu stereo frames (%.1f s) to %s\n", summary.frames, summary.duration, output.c_str());
       std::printf("  images       %s  mono8 %d x %d px, frame_id %s / %s\n",
-                  joinTopic(options.topic_namespace, "{left,right}/image_rect").c_str(), sequence.imageSize().width,
-                  sequence.imageSize().height, left_frame.c_str(), options.right_frame.c_str());
+                  joinTopic(options.topic_namespace, options.raw ? "{left,right}/image_raw" : "{left,right}/image_rect")
+                      .c_str(),
+                  sequence.imageSize().width, sequence.imageSize().height, left_frame.c_str(),
+                  options.right_frame.c_str());
+      if (options.raw)
+      {
+        const msd_vo::CameraInfoCalibration& l = options.raw_cameras[0];
+        std::printf("  raw          camera_info from %s, %s: %s, left D [%.3g, %.3g, %.2g, %.2g, %.2g], fx %.3f\n",
+                    msd_vo::cameraInfoFileName(0).c_str(), msd_vo::cameraInfoFileName(1).c_str(),
+                    l.distortion_model.c_str(), l.D.size() > 0 ? l.D[0] : 0.0, l.D.size() > 1 ? l.D[1] : 0.0,
+                    l.D.size() > 2 ? l.D[2] : 0.0, l.D.size() > 3 ? l.D[3] : 0.0, l.D.size() > 4 ? l.D[4] : 0.0,
+                    l.K[0]);
+      }
       std::printf("  camera_info  fx %.3f  fy %.3f  cx %.3f  cy %.3f px, baseline %.4f m\n", c.fx, c.fy, c.cx, c.cy,
                   c.baseline);
       std::printf("  stamps       %.9f s + times.txt\n", options.start_time);
