@@ -433,6 +433,13 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/bag_kitti_raw.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
   # <<< tests: rostest bags
 
+  # >>> tests: rostest raw bags
+  # A raw synthetic bag (make_synthetic_sequence --raw) through image_proc/rectify in the nodelet's
+  # manager (stereo_odometry.launch rectify:=true), and the same bag unrectified.
+  add_rostest(test/rostest/bag_raw_rectify.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
+  add_rostest(test/rostest/bag_raw_unrectified.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
+  # <<< tests: rostest raw bags
+
   # >>> tests: robustness (ros)
   # Bad images, camera_info and streams, a burst and texture loss through the nodelet (each case:
   # the defined result, the /rosout message, recovery; the manager survives).

@@ -10,13 +10,25 @@
 3. Converts the recorded odometry into a KITTI pose file of the left camera with
    scripts/odometry_to_kitti.py (camera transform from the bag's /tf_static) and evaluates it with
    evaluate_odometry against the ground truth in the bag.
-4. Runs kitti_odometry (the offline runner) on the same frames with the same parameter file.
+4. Runs kitti_odometry (the offline runner) on the same frames with the same parameter file and,
+   with ~reference_synthetic_args, on a second sequence rendered with those arguments (e.g. the
+   rectified images of the same drive, to compare a raw bag with).
 
 Checks: dropped frames <= ~max_dropped; |translational error - ~expected_translation_error| <=
 ~translation_error_tolerance [%]; every pose equals the offline runner's within
 ~offline_position_tolerance [m] and ~offline_rotation_tolerance (rotation-matrix entries) when
-~compare_poses is true; |error - offline error| <= ~offline_error_tolerance [%].
-A negative expected error or max_dropped switches that check off (measurement runs).
+~compare_poses is true; |error - offline error| <= ~offline_error_tolerance [%];
+error <= (1 + ~reference_error_tolerance) x reference error (relative, one-sided: not worse than the
+reference by more than that fraction);
+error >= ~min_translation_error [%]; a WARN or worse on /rosout contains ~expected_warning; no
+/rosout message contains ~forbidden_warning.
+A negative expected error, max_dropped, tolerance or minimum switches that check off (measurement
+runs), as does an empty text.
+
+Inputs: the bag's images are ~stereo/left/~input_image and ~stereo/right/~input_image
+(image_rect by default; image_raw for a bag of raw images, which kitti_to_bag writes for a folder
+with camera_info_0.yaml and camera_info_1.yaml); the test waits until someone subscribes to them
+and to the camera_info topics before playing.
 """
 
 import json
@@ -35,6 +47,7 @@ import rosgraph
 import rospkg
 import rospy
 import roslib.packages
+from rosgraph_msgs.msg import Log
 
 PKG = "msd_vo"
 
@@ -98,6 +111,7 @@ class Recorder(object):
         self.odometry_times = {}
         self.odometry_count = 0
         self.infos = []
+        self.log = []  # (level, node, text) of every /rosout message
         self.last_message = time.monotonic()
         # Large buffers: a KITTI image is 0.5 MB and rospy's default buffer would add latency.
         self.subscribers = [
@@ -106,6 +120,7 @@ class Recorder(object):
         ]
         if OdometryInfo is not None and info_topic:
             self.subscribers.append(rospy.Subscriber(info_topic, OdometryInfo, self.onInfo, queue_size=1000))
+        self.subscribers.append(rospy.Subscriber("/rosout", Log, self.onLog, queue_size=1000))
 
     def onImage(self, message):
         now = time.monotonic()
@@ -123,6 +138,10 @@ class Recorder(object):
     def onInfo(self, message):
         with self.lock:
             self.infos.append(message)
+
+    def onLog(self, message):
+        with self.lock:
+            self.log.append((message.level, message.name, message.msg))
 
     def close(self):
         for subscriber in self.subscribers:
@@ -185,6 +204,7 @@ class BagRegression(unittest.TestCase):
         info_topic = p("info_topic", "/stereo_odometry/info")
         rate = float(p("rate", 1.0))
         stereo = p("stereo", "/stereo").rstrip("/")
+        input_image = p("input_image", "image_rect")
         startup_timeout = float(p("startup_timeout", 60.0))
         work = cls.work
 
@@ -206,7 +226,7 @@ class BagRegression(unittest.TestCase):
         # 2. Wait for the odometry under test to subscribe to all four inputs.
         master = rosgraph.Master(rospy.get_name())
         me = rospy.get_name()
-        inputs = [stereo + "/left/image_rect", stereo + "/right/image_rect",
+        inputs = [stereo + "/left/" + input_image, stereo + "/right/" + input_image,
                   stereo + "/left/camera_info", stereo + "/right/camera_info"]
 
         def subscribers(topic):
@@ -275,16 +295,26 @@ class BagRegression(unittest.TestCase):
         evaluation = json.loads(run([program("evaluate_odometry"), ground_truth, estimate, "--json"],
                                     "evaluate_odometry", 120))
 
-        # 5. The offline runner on the same frames and parameters.
-        offline = os.path.join(work, "offline.txt")
-        run([program("kitti_odometry"), sequence, "--output", offline, "--config", config, "--quiet"] + frame_args,
-            "kitti_odometry", 600)
-        sequence_truth = os.path.join(work, "sequence_ground_truth.txt")
-        truth_lines = open(os.path.join(sequence, "poses.txt")).read().split("\n")
-        odometry_to_kitti.write_atomically(sequence_truth, [line for line in truth_lines if line.strip()]
-                                           [:len(odometry_to_kitti.read_pose_file(offline))])
-        offline_evaluation = json.loads(run([program("evaluate_odometry"), sequence_truth, offline, "--json"],
-                                            "evaluate_odometry (offline)", 120))
+        # 5. The offline runner on the same frames and parameters (and on the reference sequence).
+        def offline_run(sequence_dir, name):
+            poses = os.path.join(work, name + ".txt")
+            run([program("kitti_odometry"), sequence_dir, "--output", poses, "--config", config, "--quiet"]
+                + frame_args, "kitti_odometry (%s)" % name, 600)
+            truth = os.path.join(work, name + "_ground_truth.txt")
+            truth_lines = open(os.path.join(sequence_dir, "poses.txt")).read().split("\n")
+            odometry_to_kitti.write_atomically(truth, [line for line in truth_lines if line.strip()]
+                                               [:len(odometry_to_kitti.read_pose_file(poses))])
+            return poses, json.loads(run([program("evaluate_odometry"), truth, poses, "--json"],
+                                         "evaluate_odometry (%s)" % name, 120))
+
+        offline, offline_evaluation = offline_run(sequence, "offline")
+        reference_args = p("reference_synthetic_args", "")
+        reference_evaluation = None
+        if reference_args:
+            reference = os.path.join(work, "reference")
+            run([program("make_synthetic_sequence"), reference, "--quiet"] + reference_args.split(),
+                "make_synthetic_sequence (reference)", 600)
+            _, reference_evaluation = offline_run(reference, "reference")
 
         with recorder.lock:
             latencies = [1000.0 * (t - recorder.image_times[s]) for s, t in recorder.odometry_times.items()
@@ -292,6 +322,7 @@ class BagRegression(unittest.TestCase):
             images = len(recorder.image_times)
             odometry = recorder.odometry_count
             infos = list(recorder.infos)
+            log = list(recorder.log)
         results = {
             "sequence": sequence,
             "rate": rate,
@@ -307,7 +338,10 @@ class BagRegression(unittest.TestCase):
             "offline_translation_error_percent": offline_evaluation["kitti"]["translation_error_percent"],
             "estimate": estimate,
             "offline": offline,
+            "log": log,
         }
+        if reference_evaluation is not None:
+            results["reference_translation_error_percent"] = reference_evaluation["kitti"]["translation_error_percent"]
         if infos:
             results["info_messages"] = len(infos)
             results["info_not_ok"] = sum(1 for i in infos if not i.ok)
@@ -315,11 +349,13 @@ class BagRegression(unittest.TestCase):
             results["info_wrapper_ms_mean"] = mean([i.wrapper_ms for i in infos])
             # sim-time latency: stamp to publish in bag seconds; / rate gives wall time (10 ms /clock steps)
             results["info_latency_ms_mean_wall"] = mean([i.latency_ms for i in infos]) / rate
-        rospy.loginfo("bag regression results: %s", json.dumps(results, indent=1, sort_keys=True))
-        print("bag regression results: " + json.dumps(results, sort_keys=True))
+        shown = dict((k, v) for k, v in results.items() if k != "log")
+        shown["log_messages"] = len(log)
+        rospy.loginfo("bag regression results: %s", json.dumps(shown, indent=1, sort_keys=True))
+        print("bag regression results: " + json.dumps(shown, sort_keys=True))
         results_file = p("results_file", "")
         if results_file:
-            odometry_to_kitti.write_atomically(results_file, [json.dumps(results, indent=1, sort_keys=True)])
+            odometry_to_kitti.write_atomically(results_file, [json.dumps(shown, indent=1, sort_keys=True)])
         return results
 
     def setUp(self):
@@ -345,6 +381,9 @@ class BagRegression(unittest.TestCase):
 
     def test_same_error_as_offline_runner(self):
         tolerance = float(rospy.get_param("~offline_error_tolerance", 0.05))
+        if tolerance < 0.0:
+            self.skipTest("~offline_error_tolerance < 0 (offline %.4f %%)"
+                          % self.results["offline_translation_error_percent"])
         online = self.results["translation_error_percent"]
         offline = self.results["offline_translation_error_percent"]
         self.assertLessEqual(abs(online - offline), tolerance,
@@ -363,6 +402,43 @@ class BagRegression(unittest.TestCase):
         self.assertLessEqual(position, position_tolerance,
                              "position differs from the offline runner by %g m" % position)
         self.assertLessEqual(rotation, rotation_tolerance, "rotation differs from the offline runner by %g" % rotation)
+
+
+    def test_translation_error_near_reference(self):
+        tolerance = float(rospy.get_param("~reference_error_tolerance", -1.0))
+        if tolerance < 0.0 or "reference_translation_error_percent" not in self.results:
+            self.skipTest("no ~reference_synthetic_args and ~reference_error_tolerance given")
+        error = self.results["translation_error_percent"]
+        reference = self.results["reference_translation_error_percent"]
+        rospy.loginfo("translational error %.4f %%, the reference's %.4f %% (ratio %.3f)", error, reference,
+                      error / reference)
+        self.assertLessEqual(error, (1.0 + tolerance) * reference,
+                             "translational error %.4f %%, the reference's (offline) %.4f %%: more than %.0f %% worse"
+                             % (error, reference, 100.0 * tolerance))
+
+    def test_translation_error_at_least(self):
+        minimum = float(rospy.get_param("~min_translation_error", -1.0))
+        if minimum < 0.0:
+            self.skipTest("no ~min_translation_error given")
+        error = self.results["translation_error_percent"]
+        self.assertGreaterEqual(error, minimum, "translational error %.4f %%, expected at least %.4f %%"
+                                % (error, minimum))
+
+    def test_expected_warning(self):
+        text = rospy.get_param("~expected_warning", "")
+        if not text:
+            self.skipTest("no ~expected_warning given")
+        found = [m for level, _, m in self.results["log"] if level >= Log.WARN and text in m]
+        rospy.loginfo("warnings with '%s': %s", text, found)
+        self.assertTrue(found, "no WARN or worse on /rosout contains '%s' (%d messages seen)"
+                        % (text, len(self.results["log"])))
+
+    def test_no_forbidden_warning(self):
+        text = rospy.get_param("~forbidden_warning", "")
+        if not text:
+            self.skipTest("no ~forbidden_warning given")
+        found = ["%s: %s" % (name, m) for _, name, m in self.results["log"] if text in m]
+        self.assertFalse(found, "/rosout messages contain '%s': %s" % (text, found))
 
 
 if __name__ == "__main__":
