@@ -219,17 +219,18 @@ cv::Size RawStereoRig::renderSize(int index) const
   return at(index).render_size;
 }
 
-cv::Mat RawStereoRig::rawFromRendered(const cv::Mat& rendered, int index) const
+cv::Mat RawStereoRig::rawFromRendered(const cv::Mat& rendered, int index, int interpolation) const
 {
   const Camera& c = at(index);
   if (rendered.size() != c.render_size || rendered.channels() != 1)
   {
     throw std::invalid_argument("raw stereo rig: the rendered view must be one channel of renderSize()");
   }
-  // Bicubic: the raw pixel grid is about as fine as the rendered one, and bilinear resampling
-  // blurred the raw images noticeably (the odometry on them, rectified, lost a quarter of its accuracy).
+  // Bicubic by default: the raw pixel grid is about as fine as the rendered one, and bilinear
+  // resampling blurred the raw images noticeably (the odometry on them, rectified, lost a quarter
+  // of its accuracy).
   cv::Mat raw;
-  cv::remap(rendered, raw, c.map_x, c.map_y, cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::remap(rendered, raw, c.map_x, c.map_y, interpolation, cv::BORDER_CONSTANT, cv::Scalar(0));
   return raw;
 }
 

@@ -112,34 +112,43 @@ TEST(RawStereoRig, RawAndRectifiedImagesAreCoveredWithoutBorders)
 
 TEST(RawStereoRig, RawPixelsAreWhereImageProcLooksForThem)
 {
-  // image_proc takes rectified pixel p from raw position m(p) = initUndistortRectifyMap(K, D, R, P);
-  // the rig renders raw pixel u from the rectified position undistortPoints(u). Both must be one map.
+  // Render "images" whose value is the rendered view's own x (y) coordinate, make the raw images of
+  // them with the rig, and rectify those as image_proc does: every rectified pixel must find its
+  // own coordinates again, i.e. the rig's raw <- rectified resampling is the inverse of image_proc's.
   const cv::Size size(640, 240);
-  const RawStereoRig rig(croppedKittiCamera(size), size);
+  const StereoCamera camera = croppedKittiCamera(size);
+  const RawStereoRig rig(camera, size);
   for (int i = 0; i < 2; ++i)
   {
-    const CameraInfoCalibration& c = rig.calibration(i);
-    cv::Mat map_x, map_y;
-    cv::initUndistortRectifyMap(cv::Matx33d(c.K.data()), c.D, cv::Matx33d(c.R.data()), cv::Matx34d(c.P.data()), size,
-                                CV_32FC1, map_x, map_y);
-    std::vector<cv::Point2d> rectified, raw, back;
-    for (int v = 0; v < size.height; v += 7)
+    const cv::Size view = rig.renderSize(i);
+    cv::Mat view_x(view, CV_32FC1), view_y(view, CV_32FC1);
+    for (int v = 0; v < view.height; ++v)
     {
-      for (int u = 0; u < size.width; u += 7)
+      for (int u = 0; u < view.width; ++u)
       {
-        rectified.emplace_back(u, v);
-        raw.emplace_back(map_x.at<float>(v, u), map_y.at<float>(v, u));
+        view_x.at<float>(v, u) = static_cast<float>(u);
+        view_y.at<float>(v, u) = static_cast<float>(v);
       }
     }
-    cv::undistortPoints(raw, back, cv::Matx33d(c.K.data()), c.D, cv::Matx33d(c.R.data()),
-                        cv::Matx33d(c.P[0], 0.0, c.P[2], 0.0, c.P[5], c.P[6], 0.0, 0.0, 1.0),
-                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
+    // The view's pixel (0, 0) is rectified pixel (x0, y0).
+    const double x0 = camera.cx - rig.renderCamera(i).cx;
+    const double y0 = camera.cy - rig.renderCamera(i).cy;
+    // Bilinear both ways: it reproduces the linear ramps exactly (bicubic does not, see rawFromRendered).
+    const cv::Mat back_x =
+        rectifyLikeImageProc(rig.rawFromRendered(view_x, i, cv::INTER_LINEAR), rig.calibration(i));
+    const cv::Mat back_y =
+        rectifyLikeImageProc(rig.rawFromRendered(view_y, i, cv::INTER_LINEAR), rig.calibration(i));
     double largest = 0.0;
-    for (std::size_t k = 0; k < rectified.size(); ++k)
+    for (int v = 2; v < size.height - 2; ++v)
     {
-      largest = std::max(largest, cv::norm(back[k] - rectified[k]));
+      for (int u = 2; u < size.width - 2; ++u)
+      {
+        largest = std::max(largest, std::hypot(back_x.at<float>(v, u) + x0 - u, back_y.at<float>(v, u) + y0 - v));
+      }
     }
-    EXPECT_LT(largest, 1e-4) << "camera " << i << ": round trip rectified -> raw -> rectified [px]";
+    // cv::remap with either map samples at 1/32 px (fixed point): twice, at most 1/32 px per axis.
+    EXPECT_LT(largest, 0.06) << "camera " << i << ": rectified pixel -> raw -> rectified [px]";
+    std::printf("camera %d: rectified -> raw -> rectified within %.4f px\n", i, largest);
   }
 }
 

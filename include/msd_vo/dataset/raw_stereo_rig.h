@@ -5,6 +5,7 @@
 #include "msd_vo/dataset/camera_info_file.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <array>
 #include <string>
@@ -76,9 +77,11 @@ public:
   /**
    * @brief The raw image of camera @p index from its rendered rectified view.
    * @param rendered CV_32FC1 (or CV_8UC1) view of renderCamera(index) at renderSize(index)
+   * @param interpolation cv::remap's: bicubic for images; bilinear reproduces a linear function
+   *        exactly (OpenCV's bicubic, a = -0.75, is off by up to 0.05 px), e.g. to check the map
    * @return an image of the rig's size and @p rendered's type; pixels outside the view are 0
    */
-  cv::Mat rawFromRendered(const cv::Mat& rendered, int index) const;
+  cv::Mat rawFromRendered(const cv::Mat& rendered, int index, int interpolation = cv::INTER_CUBIC) const;
 
   /// @brief Fraction of the raw image of camera @p index that the rendered view covers, 0..1.
   double rawCoverage(int index) const;
