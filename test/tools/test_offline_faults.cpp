@@ -248,6 +248,56 @@ TEST_F(OfflineFaults, MalformedTextFilesExitOneNamingFileAndLine)
   EXPECT_EQ(odometry(folder, &err), 0) << "restored: " << err;
 }
 
+TEST_F(OfflineFaults, KittiToBagRefusesARawCalibrationThatDoesNotFitTheFolder)
+{
+  // A folder of raw images (make_synthetic_sequence --raw) is written as image_raw topics, but only
+  // when both calibration files are there and agree with calib.txt and the images.
+  const std::string folder = work_ + "/raw";
+  ASSERT_EQ(run(MSD_VO_MAKE_SYNTHETIC_SEQUENCE, { folder, "--raw", "--frames", "2", "--width", "480", "--height", "160",
+                                                  "--quiet" },
+                work_),
+            0);
+  const std::string left = folder + "/camera_info_0.yaml";
+  const std::string right = folder + "/camera_info_1.yaml";
+  const std::string left_text = readText(left);
+  const std::string right_text = readText(right);
+  const std::string bag = work_ + "/raw.bag";
+  const auto replaced = [](std::string text, const std::string& from, const std::string& to) {
+    return text.replace(text.find(from), from.size(), to);
+  };
+  const struct
+  {
+    std::string left;
+    std::string right;
+    std::string message;
+  } cases[] = {
+    { left_text, "", left + " is there but " + right + " is not" },
+    { left_text, replaced(right_text, "image_width: 480", "image_width: 640"),
+      right + " is for 640x160 px images, but the images are 480x160 px" },
+    { replaced(left_text, "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [7.188560000000e+02",
+               "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [7.000000000000e+02"),
+      right_text, left + ": projection_matrix[0] = 700.000000, but calib.txt's P0 gives 718.856000" },
+    { left_text, replaced(right_text, "cols: 5", "cols: 4"), right + ": distortion_coefficients holds 5 values, but rows x cols = 4" },
+  };
+  for (const auto& c : cases)
+  {
+    writeText(left, c.left);
+    if (c.right.empty())
+      fs::remove(right);
+    else
+      writeText(right, c.right);
+    std::string err;
+    EXPECT_EQ(run(MSD_VO_KITTI_TO_BAG, { folder, bag, "--quiet" }, work_, &err), 1) << err;
+    EXPECT_CONTAINS(err, c.message);
+    EXPECT_EQ(outputsIn(work_), std::vector<std::string>{ "raw" }) << "no bag, no temporary bag";
+  }
+  writeText(left, left_text);
+  writeText(right, right_text);
+  std::string err;
+  EXPECT_EQ(run(MSD_VO_KITTI_TO_BAG, { folder, bag }, work_, &err), 0) << err;
+  EXPECT_CONTAINS(readText(work_ + "/stdout.log"), "/stereo/{left,right}/image_raw");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Unwritable outputs
 
