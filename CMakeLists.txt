@@ -58,6 +58,9 @@ else()
 endif()
 message(STATUS "msd_vo: OpenCV ${OpenCV_VERSION}, SIFT from: ${MSD_VO_SIFT_SOURCE}")
 find_package(Eigen3 REQUIRED)
+# Ceres: the sliding window's bundle adjustment (1.14 on Ubuntu 20.04 / Debian 11 up to 2.2; only
+# API present in all of them). CERES_LIBRARIES / CERES_INCLUDE_DIRS exist in every version.
+find_package(Ceres REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Boost REQUIRED COMPONENTS program_options filesystem)
 find_package(Threads REQUIRED)
@@ -100,9 +103,9 @@ add_library(msd_vo_core SHARED
 )
 target_include_directories(msd_vo_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  ${OpenCV_INCLUDE_DIRS})
+  ${OpenCV_INCLUDE_DIRS} ${CERES_INCLUDE_DIRS})
 target_link_libraries(msd_vo_core PUBLIC
-  opencv_core opencv_imgproc opencv_features2d opencv_flann Eigen3::Eigen Threads::Threads)
+  opencv_core opencv_imgproc opencv_features2d opencv_flann Eigen3::Eigen Threads::Threads ${CERES_LIBRARIES})
 target_link_options(msd_vo_core PRIVATE -Wl,--no-undefined)
 if(MSD_VO_SIFT_SOURCE STREQUAL "features2d")
   target_compile_definitions(msd_vo_core PRIVATE MSD_VO_SIFT_FEATURES2D=1)
@@ -133,6 +136,8 @@ target_sources(msd_vo_core PRIVATE
   src/core/bucketing.cpp
   src/core/subpixel_refinement.cpp
   src/core/stereo_odometry.cpp
+  src/core/sliding_window.cpp
+  src/core/window_bundle_adjuster.cpp
   src/core/parameters.cpp)
 # <<< core: matching + pipeline
 

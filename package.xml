@@ -36,6 +36,7 @@
   <depend>diagnostic_msgs</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
+  <depend>libceres-dev</depend>
   <depend>yaml-cpp</depend>
   <!-- program_options (the offline programs), filesystem (through rosbag) -->
   <depend>boost</depend>

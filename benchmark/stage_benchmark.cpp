@@ -173,12 +173,14 @@ void BM_StereoFrame(benchmark::State& state)
     sum.describe_ms += result.times.describe_ms;
     sum.match_ms += result.times.match_ms;
     sum.estimate_ms += result.times.estimate_ms;
+    sum.window_ms += result.times.window_ms;
     ++frames;
   }
   state.counters["detect_ms"] = sum.detect_ms / frames;
   state.counters["describe_ms"] = sum.describe_ms / frames;
   state.counters["match_ms"] = sum.match_ms / frames;
   state.counters["estimate_ms"] = sum.estimate_ms / frames;
+  state.counters["window_ms"] = sum.window_ms / frames;
   state.counters["inliers"] = result.counts.inliers;
 }
 
@@ -255,7 +257,7 @@ void summariseSequence()
     return;
   msd_vo::StereoOdometry odometry(in.camera, params());
   std::vector<Eigen::Isometry3d> poses;
-  std::vector<double> stage[5];
+  std::vector<double> stage[6];
   int failed = 0;
   cv::Mat left;
   cv::Mat right;
@@ -267,16 +269,16 @@ void summariseSequence()
     if (i == 0)
       continue;
     failed += r.ok() ? 0 : 1;
-    const double values[] = { r.times.detect_ms, r.times.describe_ms, r.times.match_ms, r.times.estimate_ms,
-                              r.times.total_ms };
-    for (int s = 0; s < 5; ++s)
+    const double values[] = { r.times.detect_ms,   r.times.describe_ms, r.times.match_ms,
+                              r.times.estimate_ms, r.times.window_ms,   r.times.total_ms };
+    for (int s = 0; s < 6; ++s)
       stage[s].push_back(values[s]);
   }
   std::cout << "\nWhole sequence " << in.sequence->directory() << " (" << in.sequence->size()
             << " frames, single thread, PNG decoding excluded): median ms per stereo frame\n"
             << std::fixed << std::setprecision(2) << "  detect " << median(stage[0]) << "  describe "
             << median(stage[1]) << "  match " << median(stage[2]) << "  estimate " << median(stage[3])
-            << "  total " << median(stage[4]) << "   frames not tracked: " << failed << "\n";
+            << "  window " << median(stage[4]) << "  total " << median(stage[5]) << "   frames not tracked: " << failed << "\n";
   if (in.sequence->hasGroundTruth())
   {
     const msd_vo::KittiMetricResult metric = msd_vo::computeKittiMetric(in.sequence->groundTruth(), poses);

@@ -3,7 +3,7 @@
 # and the ROS node (launch/stereo_odometry.launch loads it into the node's private namespace).
 # The values below are the built-in defaults (a test checks that they stay equal; regenerate
 # with `kitti_odometry --print-config`); copy the file to tune. Sections follow the pipeline:
-# detector -> descriptor -> matcher -> bucketing -> refinement -> estimator -> odometry.
+# detector -> descriptor -> matcher -> bucketing -> refinement -> estimator -> odometry -> window.
 # Units are in brackets.
 
 detector:
@@ -125,3 +125,27 @@ odometry:
   disparity_offset_std_px: 0.1
   # bound on the accumulated information of the learnt disparity offset [1/px^2]
   disparity_offset_max_information: 3000.0
+
+window:
+  # keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)
+  window_size: 1
+  # robust loss of the window's reprojection error: huber, cauchy or none
+  loss: huber
+  # scale of the robust loss [px]
+  loss_scale_px: 1.0
+  # solver iterations per window refinement
+  max_iterations: 10
+  # converged when an iteration changes the cost by less than this fraction
+  function_tolerance: 0.0001
+  # dense_schur or sparse_schur
+  linear_solver: dense_schur
+  # fewer points seen twice (or newest-keyframe observations) keep the frame-to-frame estimate
+  min_points: 20
+  # a refinement moving the newest keyframe farther is refused [m]
+  max_correction_m: 0.5
+  # a refinement turning the newest keyframe more is refused [deg]
+  max_correction_deg: 2.0
+  # a refined keyframe's motion covariance from the window's marginal
+  window_covariance: true
+  # factor applied to the window's motion covariance
+  covariance_scale: 20.0

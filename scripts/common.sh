@@ -47,6 +47,7 @@ ROSDEP_KEYS_TO_DEBIAN=(
   "message_runtime=ros-message-runtime"
   "libopencv-dev=libopencv-dev"
   "eigen=libeigen3-dev"
+  "libceres-dev=libceres-dev"
   "yaml-cpp=libyaml-cpp-dev"
   "boost=libboost-program-options-dev libboost-filesystem-dev"
   "rviz=rviz"

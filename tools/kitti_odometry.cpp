@@ -58,7 +58,8 @@ void writeStatsHeader(std::ostream& csv)
 {
   csv << "frame,stamp,status,reference_changed,corners_left,corners_right,stereo_matches,temporal_matches,"
          "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
-         "read_ms,disparity_offset_px\n";
+         "read_ms,disparity_offset_px,window_ms,window_status,window_keyframes,window_points,window_iterations,"
+         "track_age_mean,track_age_median\n";
 }
 
 void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResult& r, double read_ms)
@@ -69,8 +70,10 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << (r.reference_changed ? 1 : 0) << ',' << c.corners_left << ',' << c.corners_right << ',' << c.stereo_matches
       << ',' << c.temporal_matches << ',' << c.circular_matches << ',' << c.bucketed_matches << ',' << c.inliers
       << ',' << std::fixed << std::setprecision(3) << t.detect_ms << ',' << t.describe_ms << ',' << t.match_ms
-      << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << ',' << r.disparity_offset_px
-      << std::defaultfloat << '\n';
+      << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << ',' << r.disparity_offset_px << ','
+      << t.window_ms << std::defaultfloat << ',' << toString(r.window_status) << ',' << r.window_keyframes << ','
+      << r.window_points << ',' << r.window_iterations << ',' << std::setprecision(4) << r.track_age_mean << ','
+      << r.track_age_median << '\n';
 }
 
 /// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
@@ -207,7 +210,7 @@ static int run(int argc, char** argv)
     std::vector<bool> tracked;
     poses.reserve(frames);
     StageSeries series[] = { { "detect", {} }, { "describe", {} }, { "match", {} },
-                             { "estimate", {} }, { "total", {} }, { "read PNGs", {} } };
+                             { "estimate", {} }, { "window", {} }, { "total", {} }, { "read PNGs", {} } };
     std::map<std::string, int> not_ok;
     cv::Mat left;
     cv::Mat right;
@@ -236,8 +239,9 @@ static int run(int argc, char** argv)
       if (i > 0)  // the first frame has no motion to estimate: its timing is not comparable
       {
         const msd_vo::StageTimes& t = result.times;
-        const double values[] = { t.detect_ms, t.describe_ms, t.match_ms, t.estimate_ms, t.total_ms, read_ms };
-        for (int s = 0; s < 6; ++s)
+        const double values[] = { t.detect_ms,   t.describe_ms, t.match_ms, t.estimate_ms,
+                                  t.window_ms,   t.total_ms,    read_ms };
+        for (int s = 0; s < 7; ++s)
           series[s].values.push_back(values[s]);
       }
       if (progress && (interactive ? true : (i + 1) % 100 == 0 || i + 1 == frames))

@@ -90,6 +90,25 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "uncertainty (1 sigma) of the initial disparity offset [px]");
   v.visit("odometry/disparity_offset_max_information", o.disparity_offset_max_information,
           "bound on the accumulated information of the learnt disparity offset [1/px^2]");
+
+  WindowParams& w = p.window;
+  v.visit("window/window_size", w.window_size,
+          "keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)");
+  v.visit("window/loss", w.loss, "robust loss of the window's reprojection error: huber, cauchy or none");
+  v.visit("window/loss_scale_px", w.loss_scale_px, "scale of the robust loss [px]");
+  v.visit("window/max_iterations", w.max_iterations, "solver iterations per window refinement");
+  v.visit("window/function_tolerance", w.function_tolerance,
+          "converged when an iteration changes the cost by less than this fraction");
+  v.visit("window/linear_solver", w.linear_solver, "dense_schur or sparse_schur");
+  v.visit("window/min_points", w.min_points,
+          "fewer points seen twice (or newest-keyframe observations) keep the frame-to-frame estimate");
+  v.visit("window/max_correction_m", w.max_correction_m,
+          "a refinement moving the newest keyframe farther is refused [m]");
+  v.visit("window/max_correction_deg", w.max_correction_deg,
+          "a refinement turning the newest keyframe more is refused [deg]");
+  v.visit("window/window_covariance", w.window_covariance,
+          "a refined keyframe's motion covariance from the window's marginal");
+  v.visit("window/covariance_scale", w.covariance_scale, "factor applied to the window's motion covariance");
 }
 
 namespace

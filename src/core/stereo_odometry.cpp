@@ -114,7 +114,7 @@ std::string StereoOdometryParams::validate() const
 {
   for (const std::string& why : { detector.validate(), descriptor.validate(), matcher.validate(),
                                   bucketing.validate(), refinement.validate(), estimator.validate(),
-                                  odometry.validate() })
+                                  odometry.validate(), window.validate() })
   {
     if (!why.empty())
       return why;
@@ -132,6 +132,8 @@ struct StereoOdometry::Frame
   ImageFeatures features[2];
   cv::Mat descriptor_storage[2];
   std::vector<StereoPair> stereo;
+  std::vector<int> track_id;   // per left keypoint: its feature track, -1 none yet
+  std::vector<int> track_age;  // per left keypoint: frames the track has been matched through
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   Covariance6d pose_covariance = Covariance6d::Zero();
 };
@@ -192,6 +194,7 @@ void StereoOdometry::setParams(const StereoOdometryParams& params)
     worker = std::make_unique<ImageWorker>(params_.detector, params_.descriptor);
   matcher_ = std::make_unique<CircleMatcher>(params_.matcher, params_.descriptor.kdTreeScales());
   estimator_ = std::make_unique<StereoMotionEstimator>(params_.estimator);
+  window_ = std::make_unique<SlidingWindow>(params_.window);
   restartTracking();
 }
 
@@ -212,6 +215,8 @@ void StereoOdometry::restartTracking()
   has_reference_ = false;
   has_last_frame_ = false;
   has_velocity_ = false;
+  if (window_)
+    window_->clear();
   // The learnt disparity offset starts again from its prior too: a restarted run (a looping
   // bag, ~reset_pose) must give the same trajectory as a fresh one.
   disparity_offset_ = params_.odometry.disparity_offset_px;
@@ -232,6 +237,8 @@ void StereoOdometry::setPose(const Eigen::Isometry3d& pose)
     reference_->pose = orthonormalized(pose * pose_.inverse() * reference_->pose);
     reference_->pose_covariance.setZero();
   }
+  if (window_->enabled())
+    window_->transform(pose * pose_.inverse());
   pose_ = orthonormalized(pose);
   pose_covariance_.setZero();
 }
@@ -310,6 +317,8 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   right.copyTo(current_->image[1]);
 
   extractFeatures(result);
+  current_->track_id.assign(current_->features[0].size(), -1);
+  current_->track_age.assign(current_->features[0].size(), 0);
   current_->stereo.clear();  // an older frame's pairs: they must not make a frame without corners the reference
   const Clock::time_point matching = Clock::now();
   if (result.counts.corners_left < params_.odometry.min_corners ||
@@ -384,7 +393,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   // The estimator's covariance is of a left perturbation of cur_from_ref; to first order that is
   // (minus) a right perturbation of its inverse, ref_from_cur, in the current camera frame.
   const Eigen::Isometry3d ref_from_cur = orthonormalized(estimate.cur_from_ref).inverse();
-  const Eigen::Isometry3d pose = orthonormalized(reference_->pose * ref_from_cur);
+  Eigen::Isometry3d pose = orthonormalized(reference_->pose * ref_from_cur);
   const Covariance6d ad = adjoint(estimate.cur_from_ref);
   result.status = TrackingStatus::Ok;
   if (estimate.disparity_offset_information > 0.0)
@@ -411,6 +420,8 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   }
   std::nth_element(flow.begin(), flow.begin() + flow.size() / 2, flow.end());
   const double median_flow = flow.empty() ? 0.0 : flow[flow.size() / 2];
+  const bool keyframe = median_flow >= params_.odometry.reference_min_flow_px;
+  trackAndRefine(estimate, keyframe, &pose, result);
 
   const double dt = stamp - last_stamp_;
   const Eigen::Isometry3d motion = orthonormalized(pose_.inverse() * pose);
@@ -418,10 +429,10 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   last_motion_ = motion;
   last_motion_dt_ = dt;
   has_velocity_ = true;
-  if (median_flow >= params_.odometry.reference_min_flow_px)
+  if (keyframe)
     makeReference(result);
   result.disparity_offset_px = disparity_offset_;
-  result.times.estimate_ms = millisecondsSince(estimating);
+  result.times.estimate_ms = millisecondsSince(estimating) - result.times.window_ms;
   result.times.total_ms = millisecondsSince(start);
   return result;
 }
@@ -469,6 +480,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
 {
   correspondences_.clear();
   reference_pixels_.clear();
+  correspondence_keypoints_.clear();
   const auto& left_ref = reference_->features[0].keypoints;
   const auto& right_ref = reference_->features[1].keypoints;
   const auto& left_cur = current_->features[0].keypoints;
@@ -503,6 +515,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
     c.ref_right = Eigen::Vector2d(pr_ref.x, pr_ref.y);
     correspondences_.push_back(c);
     reference_pixels_.emplace_back(pl_ref.x, pl_ref.y);
+    correspondence_keypoints_.emplace_back(quad.left_ref, quad.left_cur);
   }
 }
 
@@ -538,6 +551,71 @@ void StereoOdometry::makeReference(FrameResult& result)
   reference_->pose_covariance = pose_covariance_;
   has_reference_ = true;
   result.reference_changed = true;
+  // A tracked keyframe entered the window in trackAndRefine(); any other new reference (the first
+  // frame, a failed frame with good images) starts the window again: its pose is not measured.
+  if (window_->enabled() && !result.ok())
+    window_->restart(pose_);
+}
+
+void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyframe, Eigen::Isometry3d* pose,
+                                    FrameResult& result)
+{
+  const Clock::time_point start = Clock::now();
+  const bool windowed = window_->enabled();
+  track_ages_.clear();
+  window_observations_.clear();
+  for (int i : estimate.inliers)
+  {
+    const StereoCorrespondence& c = correspondences_[i];
+    const int ref_keypoint = correspondence_keypoints_[i].first;
+    const int cur_keypoint = correspondence_keypoints_[i].second;
+    int& id = reference_->track_id[ref_keypoint];
+    if (id < 0)
+    {
+      // A track is born in the reference frame, the keyframe it was first matched from.
+      id = next_track_id_++;
+      reference_->track_age[ref_keypoint] = 1;
+      if (windowed)
+        window_->observeNewest(TrackObservation{ id, c.ref_left, c.ref_right });
+    }
+    current_->track_id[cur_keypoint] = id;
+    current_->track_age[cur_keypoint] = reference_->track_age[ref_keypoint] + 1;
+    track_ages_.push_back(current_->track_age[cur_keypoint]);
+    if (windowed && keyframe)
+      window_observations_.push_back(TrackObservation{ id, c.left, c.right });
+  }
+  if (!track_ages_.empty())
+  {
+    long long sum = 0;
+    for (int age : track_ages_)
+      sum += age;
+    result.track_age_mean = static_cast<double>(sum) / track_ages_.size();
+    std::nth_element(track_ages_.begin(), track_ages_.begin() + track_ages_.size() / 2, track_ages_.end());
+    result.track_age_median = track_ages_[track_ages_.size() / 2];
+  }
+  result.window_status = !windowed ? WindowStatus::Off : keyframe ? WindowStatus::Refined : WindowStatus::NotKeyframe;
+  if (windowed && keyframe)
+  {
+    window_->addKeyframe(*pose, window_observations_);
+    const WindowSolution solution = window_->refine(camera_);
+    result.window_status = solution.status;
+    result.window_reason = solution.reason;
+    result.window_keyframes = window_->keyframes();
+    result.window_points = static_cast<int>(solution.points.size());
+    result.window_iterations = solution.iterations;
+    if (solution.status == WindowStatus::Refined)
+    {
+      *pose = orthonormalized(solution.poses.back());
+      if (solution.has_covariance)
+      {
+        // The window's motion since the previous keyframe (the reference) replaces the two-frame one.
+        const Covariance6d ad = adjoint(pose->inverse() * reference_->pose);
+        result.motion_covariance = solution.motion_covariance;
+        result.pose_covariance = ad * reference_->pose_covariance * ad.transpose() + solution.motion_covariance;
+      }
+    }
+  }
+  result.times.window_ms = millisecondsSince(start);
 }
 
 }  // namespace msd_vo

@@ -74,6 +74,17 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/disparity_offset_px", { "6", "-6" } },
     { "odometry/disparity_offset_std_px", { "0" } },
     { "odometry/disparity_offset_max_information", { "1" } },  // < 1 / disparity_offset_std_px^2 (100)
+    { "window/window_size", { "0", "101" } },
+    { "window/loss", { "bogus" } },
+    { "window/loss_scale_px", { "0" } },
+    { "window/max_iterations", { "0" } },
+    { "window/function_tolerance", { "0", "0.2" } },
+    { "window/linear_solver", { "dense_qr" } },
+    { "window/min_points", { "2" } },
+    { "window/max_correction_m", { "0" } },
+    { "window/max_correction_deg", { "0", "181" } },
+    { "window/window_covariance", {} },
+    { "window/covariance_scale", { "0" } },
   };
   return table;
 }

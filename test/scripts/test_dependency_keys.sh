@@ -22,7 +22,7 @@ if [ -n "${only_table}" ]; then
   status=1
 fi
 # Every find_package of CMakeLists.txt (and each catkin component) has its key.
-declare -A cmake_to_key=([OpenCV]=libopencv-dev [Eigen3]=eigen [yaml-cpp]=yaml-cpp [Boost]=boost
+declare -A cmake_to_key=([OpenCV]=libopencv-dev [Eigen3]=eigen [Ceres]=libceres-dev [yaml-cpp]=yaml-cpp [Boost]=boost
   [catkin]=catkin [rostest]=rostest [Threads]=- [benchmark]=-)
 for name in $(sed -n 's/^ *find_package(\([A-Za-z0-9_-]*\).*/\1/p' "${root}/CMakeLists.txt" | sort -u); do
   key="${cmake_to_key[${name}]:-unknown}"

@@ -25,6 +25,22 @@ enum class TrackingStatus
 /// @brief Lower-case name of a status, e.g. "too_few_matches" (used in logs, CSV and ROS messages).
 const char* toString(TrackingStatus status);
 
+/// @brief What the sliding window (local bundle adjustment) did with a frame.
+enum class WindowStatus
+{
+  Off,                 ///< window_size 1, or the frame was not tracked: frame-to-frame only
+  NotKeyframe,         ///< tracked against the last keyframe, no refinement on this frame
+  Refined,             ///< a keyframe: the window was solved and its newest pose is this frame's
+  TooFewPoints,        ///< fallback: too few points seen by two keyframes or more
+  NotFinite,           ///< fallback: non-finite input or result
+  SolverFailed,        ///< fallback: the solver reported a failure
+  NotConverged,        ///< fallback: no convergence within window/max_iterations
+  TooLargeCorrection,  ///< fallback: the refinement moved the newest keyframe beyond the bounds
+};
+
+/// @brief Lower-case name of a window status, e.g. "too_few_points" (logs, CSV, ROS messages).
+const char* toString(WindowStatus status);
+
 /// @brief Counts per pipeline step.
 struct StageCounts
 {
@@ -44,6 +60,7 @@ struct StageTimes
   double describe_ms = 0.0;  ///< integral images + MSD, both images
   double match_ms = 0.0;     ///< kd-tree build, stereo, temporal, circle, bucketing, refinement
   double estimate_ms = 0.0;  ///< triangulation, RANSAC, Gauss-Newton, covariance
+  double window_ms = 0.0;    ///< sliding window: track bookkeeping, local bundle adjustment, its covariance
   double total_ms = 0.0;     ///< the whole frame
 };
 
@@ -77,6 +94,18 @@ struct FrameResult
   double disparity_offset_px = 0.0;  ///< disparity offset of the rectified pair learnt so far [px]
   StageCounts counts;
   StageTimes times;
+
+  /// Sliding window: what it did with this frame; on a fallback the frame keeps its
+  /// frame-to-frame estimate and window_reason says why.
+  WindowStatus window_status = WindowStatus::Off;
+  std::string window_reason;
+  int window_keyframes = 0;   ///< keyframes in the solved window [count]
+  int window_points = 0;      ///< points in the solved window [count]
+  int window_iterations = 0;  ///< solver iterations [count]
+  /// Track age of the inliers: the number of frames a feature has been matched through, counted
+  /// over the chain of reference frames, this frame included (2: seen in the reference and now).
+  double track_age_mean = 0.0;
+  double track_age_median = 0.0;
 
   /// 3-D positions of the inlier matches in the current camera frame [m] (for point clouds).
   std::vector<Eigen::Vector3d> inlier_points;

@@ -7,6 +7,7 @@
 #include "msd_vo/core/frame_result.h"
 #include "msd_vo/core/descriptor_extractor.h"
 #include "msd_vo/core/msd_descriptor.h"
+#include "msd_vo/core/sliding_window.h"
 #include "msd_vo/core/stereo_camera.h"
 #include "msd_vo/core/stereo_motion_estimator.h"
 #include "msd_vo/core/subpixel_refinement.h"
@@ -59,6 +60,7 @@ struct StereoOdometryParams
   RefinementParams refinement;
   EstimatorParams estimator;
   OdometryParams odometry;
+  WindowParams window;  ///< sliding window of keyframes (local bundle adjustment); window_size 1 = off
 
   /// @return empty when every stage is consistent, otherwise the first problem and what to change.
   std::string validate() const;
@@ -145,6 +147,11 @@ private:
   void fail(FrameResult& result, TrackingStatus status, const std::string& reason);
   void finish(FrameResult& result, const Eigen::Isometry3d& pose, const Eigen::Isometry3d& motion);
   void makeReference(FrameResult& result);
+  /// Continues the feature tracks of the inliers into the current frame (track ids and ages, their
+  /// statistics in @p result) and, with the window, adds a keyframe and refines it: @p pose (the
+  /// frame-to-frame estimate) and the covariances of @p result take the window's values when it
+  /// solved, and stay otherwise.
+  void trackAndRefine(const MotionEstimate& estimate, bool keyframe, Eigen::Isometry3d* pose, FrameResult& result);
 
   StereoCamera camera_;
   StereoOdometryParams params_;
@@ -153,6 +160,8 @@ private:
   std::unique_ptr<StereoMotionEstimator> estimator_;
   std::unique_ptr<Frame> current_;
   std::unique_ptr<Frame> reference_;
+  std::unique_ptr<SlidingWindow> window_;
+  int next_track_id_ = 0;
 
   bool has_reference_ = false;
   bool has_last_frame_ = false;
@@ -171,6 +180,9 @@ private:
   std::vector<cv::Point2f> predicted_;
   std::vector<StereoCorrespondence> correspondences_;
   std::vector<Eigen::Vector2f> reference_pixels_;
+  std::vector<std::pair<int, int>> correspondence_keypoints_;  // (left_ref, left_cur) keypoint of each correspondence
+  std::vector<TrackObservation> window_observations_;
+  std::vector<int> track_ages_;
 };
 
 }  // namespace msd_vo

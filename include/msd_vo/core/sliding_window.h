@@ -1,0 +1,102 @@
+#ifndef MSD_VO_CORE_SLIDING_WINDOW_H
+#define MSD_VO_CORE_SLIDING_WINDOW_H
+
+#include "msd_vo/core/stereo_camera.h"
+#include "msd_vo/core/window_bundle_adjuster.h"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <deque>
+#include <unordered_map>
+#include <vector>
+
+namespace msd_vo
+{
+
+/// @brief A stereo observation of a feature track by a keyframe.
+struct TrackObservation
+{
+  int track = -1;                                   ///< track id (StereoOdometry numbers them)
+  Eigen::Vector2d left = Eigen::Vector2d::Zero();   ///< left image [px]
+  Eigen::Vector2d right = Eigen::Vector2d::Zero();  ///< right image, disparity offset removed [px]
+};
+
+/**
+ * @brief The keyframe bookkeeping of the local bundle adjustment: the last window_size keyframes,
+ *        what each observed of which feature track, and the tracks' refined 3-D points.
+ *
+ * Call order: restart() with the first keyframe; per new keyframe addKeyframe() then refine().
+ * Between keyframes, observeNewest() adds the newest keyframe's observation of a track that is
+ * born there (its first circle match to a later frame). The problem itself is built and solved by
+ * WindowBundleAdjuster. Poses are world <- left camera.
+ */
+class SlidingWindow
+{
+public:
+  explicit SlidingWindow(const WindowParams& params);
+
+  /// @brief True when window_size > 1.
+  bool enabled() const
+  {
+    return params_.window_size > 1;
+  }
+
+  /// @brief Forgets every keyframe and track.
+  void clear();
+
+  /// @brief Forgets everything and starts again from one keyframe at @p pose (world <- camera).
+  void restart(const Eigen::Isometry3d& pose);
+
+  /// @brief Adds the newest keyframe's observation of @p observation.track (ignored without keyframe).
+  void observeNewest(const TrackObservation& observation);
+
+  /// @brief Appends a keyframe at @p pose with its observations; drops the oldest beyond window_size.
+  void addKeyframe(const Eigen::Isometry3d& pose, const std::vector<TrackObservation>& observations);
+
+  /**
+   * @brief Solves the window; when it is Refined, the keyframe poses and track points take the
+   *        refined values, otherwise nothing changes.
+   */
+  WindowSolution refine(const StereoCamera& camera);
+
+  /// @brief Moves every pose and point: world_new = @p new_from_old * world_old (setPose()).
+  void transform(const Eigen::Isometry3d& new_from_old);
+
+  int keyframes() const
+  {
+    return static_cast<int>(keyframes_.size());
+  }
+  int tracks() const
+  {
+    return static_cast<int>(tracks_.size());
+  }
+
+private:
+  struct Keyframe
+  {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    std::vector<TrackObservation> observations;
+  };
+  struct Track
+  {
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< world frame [m], when has_point
+    bool has_point = false;
+    int observations = 0;  ///< in the window's keyframes
+  };
+
+  void dropOldest();
+
+  WindowParams params_;
+  WindowBundleAdjuster adjuster_;
+  std::deque<Keyframe> keyframes_;
+  std::unordered_map<int, Track> tracks_;
+  // Per refine(), reused.
+  WindowProblem problem_;
+  std::vector<int> problem_tracks_;  ///< track id of each problem point
+  std::unordered_map<int, int> point_of_track_;
+};
+
+}  // namespace msd_vo
+
+#endif  // MSD_VO_CORE_SLIDING_WINDOW_H

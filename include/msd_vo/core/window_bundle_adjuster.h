@@ -1,0 +1,109 @@
+#ifndef MSD_VO_CORE_WINDOW_BUNDLE_ADJUSTER_H
+#define MSD_VO_CORE_WINDOW_BUNDLE_ADJUSTER_H
+
+#include "msd_vo/core/frame_result.h"
+#include "msd_vo/core/stereo_camera.h"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/StdVector>
+
+#include <string>
+#include <vector>
+
+namespace msd_vo
+{
+
+/// @brief Parameters of the sliding window of keyframes and its local bundle adjustment.
+struct WindowParams
+{
+  /// Keyframes in the window [count]: 1 turns the window off (the frame-to-frame pipeline as it
+  /// always was, bit for bit); N > 1 refines the last N keyframes and the points they see after
+  /// every new keyframe. The keyframes are the reference frames (odometry/reference_min_flow_px).
+  int window_size = 1;
+  std::string loss = "huber";     ///< robust loss of the reprojection error: huber, cauchy or none
+  double loss_scale_px = 1.0;     ///< scale of the robust loss [px]
+  int max_iterations = 10;        ///< Levenberg-Marquardt iterations per refinement [count]
+  /// Converged when an iteration changes the cost by less than this fraction [-]; not converged
+  /// within max_iterations is a fallback.
+  double function_tolerance = 1e-4;
+  /// Linear solver of each step: dense_schur or sparse_schur (both eliminate the points first).
+  std::string linear_solver = "dense_schur";
+  /// Fewer points seen by two keyframes or more, or fewer observations of the newest keyframe, than
+  /// this: the window is not solved and the frame keeps its frame-to-frame estimate [count].
+  int min_points = 20;
+  /// The refinement may move the newest keyframe at most this far from its frame-to-frame estimate
+  /// [m]; more is taken as a failure (fallback, never a jump).
+  double max_correction_m = 0.5;
+  double max_correction_deg = 2.0;  ///< the same for its rotation [deg]
+  /// With the window: the motion covariance of a refined keyframe is the window's marginal of the
+  /// motion since the previous keyframe (otherwise the two-frame estimate's, as without the window).
+  bool window_covariance = true;
+  /// Calibration factor of the window covariance [-], > 0 (see estimator/covariance_scale).
+  double covariance_scale = 20.0;
+
+  /// @return empty when consistent, otherwise what to change.
+  std::string validate() const;
+};
+
+/// @brief One observation of a window point by a window keyframe.
+struct WindowObservation
+{
+  int keyframe = 0;  ///< index into WindowProblem::poses
+  int point = 0;     ///< index into WindowProblem::points
+  Eigen::Vector2d left = Eigen::Vector2d::Zero();   ///< left image [px]
+  Eigen::Vector2d right = Eigen::Vector2d::Zero();  ///< right image, disparity offset removed [px]
+};
+
+/// @brief A local bundle adjustment problem: keyframe poses, points and their observations.
+struct WindowProblem
+{
+  /// world <- camera of each keyframe, oldest first; poses[0] is held fixed (the gauge).
+  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> poses;
+  std::vector<Eigen::Vector3d, Eigen::aligned_allocator<Eigen::Vector3d>> points;  ///< world frame [m]
+  std::vector<WindowObservation> observations;
+};
+
+/// @brief Outcome of WindowBundleAdjuster::solve().
+struct WindowSolution
+{
+  WindowStatus status = WindowStatus::Off;
+  std::string reason;  ///< why the status is not Refined (empty when Refined)
+  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> poses;  ///< refined, as in the problem
+  std::vector<Eigen::Vector3d, Eigen::aligned_allocator<Eigen::Vector3d>> points;     ///< refined
+  /// Covariance of the motion from the second newest to the newest keyframe (right perturbation of
+  /// the newest pose in the second newest frame, order x y z rx ry rz), scaled as the parameters say;
+  /// valid when has_covariance.
+  Covariance6d motion_covariance = Covariance6d::Identity();
+  bool has_covariance = false;
+  int iterations = 0;           ///< solver iterations [count]
+  double initial_rms_px = 0.0;  ///< RMS reprojection residual before [px]
+  double final_rms_px = 0.0;    ///< and after [px]
+};
+
+/**
+ * @brief Solves a WindowProblem with Ceres: stereo reprojection error of every observation in
+ *        the left and the right image (StereoReprojectionCost), the robust loss of WindowParams, the
+ *        oldest keyframe fixed, the points eliminated by the Schur complement.
+ *
+ * Deterministic (one thread). Never throws: a problem that cannot be solved (too few points,
+ * non-finite input or result, solver failure, no convergence, a correction beyond the bounds)
+ * gives a status other than Refined, with the reason, and the input poses unchanged.
+ */
+class WindowBundleAdjuster
+{
+public:
+  explicit WindowBundleAdjuster(const WindowParams& params) : params_(params)
+  {
+  }
+
+  /// @param problem at least two keyframes; @param camera the rectified stereo calibration
+  WindowSolution solve(const StereoCamera& camera, const WindowProblem& problem) const;
+
+private:
+  WindowParams params_;
+};
+
+}  // namespace msd_vo
+
+#endif  // MSD_VO_CORE_WINDOW_BUNDLE_ADJUSTER_H

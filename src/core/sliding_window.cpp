@@ -1,0 +1,116 @@
+#include "msd_vo/core/sliding_window.h"
+
+namespace msd_vo
+{
+
+SlidingWindow::SlidingWindow(const WindowParams& params) : params_(params), adjuster_(params)
+{
+}
+
+void SlidingWindow::clear()
+{
+  keyframes_.clear();
+  tracks_.clear();
+}
+
+void SlidingWindow::restart(const Eigen::Isometry3d& pose)
+{
+  clear();
+  keyframes_.emplace_back();
+  keyframes_.back().pose = pose;
+}
+
+void SlidingWindow::observeNewest(const TrackObservation& observation)
+{
+  if (keyframes_.empty())
+    return;
+  keyframes_.back().observations.push_back(observation);
+  ++tracks_[observation.track].observations;
+}
+
+void SlidingWindow::addKeyframe(const Eigen::Isometry3d& pose, const std::vector<TrackObservation>& observations)
+{
+  keyframes_.emplace_back();
+  keyframes_.back().pose = pose;
+  keyframes_.back().observations = observations;
+  for (const TrackObservation& o : observations)
+    ++tracks_[o.track].observations;
+  while (static_cast<int>(keyframes_.size()) > params_.window_size)
+    dropOldest();
+}
+
+void SlidingWindow::dropOldest()
+{
+  for (const TrackObservation& o : keyframes_.front().observations)
+  {
+    auto track = tracks_.find(o.track);
+    if (track != tracks_.end() && --track->second.observations <= 0)
+      tracks_.erase(track);
+  }
+  keyframes_.pop_front();
+}
+
+WindowSolution SlidingWindow::refine(const StereoCamera& camera)
+{
+  // The problem in a deterministic order: keyframes oldest first, observations as they came.
+  problem_.poses.clear();
+  problem_.points.clear();
+  problem_.observations.clear();
+  problem_tracks_.clear();
+  point_of_track_.clear();
+  for (int f = 0; f < static_cast<int>(keyframes_.size()); ++f)
+  {
+    const Keyframe& keyframe = keyframes_[f];
+    problem_.poses.push_back(keyframe.pose);
+    for (const TrackObservation& o : keyframe.observations)
+    {
+      const Track& track = tracks_[o.track];
+      if (track.observations < 2)
+        continue;
+      auto found = point_of_track_.find(o.track);
+      if (found == point_of_track_.end())
+      {
+        Eigen::Vector3d point = track.point;
+        if (!track.has_point)
+        {
+          // Not refined yet: triangulated from its oldest observation in the window.
+          const double disparity = o.left.x() - o.right.x();
+          if (!(disparity > 0.0))
+            continue;
+          point = keyframe.pose * camera.triangulate(o.left.x(), 0.5 * (o.left.y() + o.right.y()), disparity);
+        }
+        found = point_of_track_.emplace(o.track, static_cast<int>(problem_.points.size())).first;
+        problem_.points.push_back(point);
+        problem_tracks_.push_back(o.track);
+      }
+      WindowObservation w;
+      w.keyframe = f;
+      w.point = found->second;
+      w.left = o.left;
+      w.right = o.right;
+      problem_.observations.push_back(w);
+    }
+  }
+  WindowSolution solution = adjuster_.solve(camera, problem_);
+  if (solution.status != WindowStatus::Refined)
+    return solution;
+  for (int f = 0; f < static_cast<int>(keyframes_.size()); ++f)
+    keyframes_[f].pose = solution.poses[f];
+  for (int i = 0; i < static_cast<int>(problem_tracks_.size()); ++i)
+  {
+    Track& track = tracks_[problem_tracks_[i]];
+    track.point = solution.points[i];
+    track.has_point = true;
+  }
+  return solution;
+}
+
+void SlidingWindow::transform(const Eigen::Isometry3d& new_from_old)
+{
+  for (Keyframe& keyframe : keyframes_)
+    keyframe.pose = new_from_old * keyframe.pose;
+  for (auto& track : tracks_)
+    track.second.point = new_from_old * track.second.point;
+}
+
+}  // namespace msd_vo
