@@ -367,6 +367,9 @@ if(CATKIN_ENABLE_TESTING)
   # the pipeline on synthetic frames rendered in memory (dataset layer), scored with the KITTI metric
   catkin_add_gtest(test_stereo_odometry test/core/test_stereo_odometry.cpp)
   target_link_libraries(test_stereo_odometry msd_vo_core msd_vo_dataset msd_vo_eval)
+  # the sliding window: cost Jacobians, bundle adjustment, planted fallbacks, the window in the pipeline
+  catkin_add_gtest(test_sliding_window test/core/test_sliding_window.cpp)
+  target_link_libraries(test_sliding_window msd_vo_core msd_vo_dataset)
   # the shipped config/msd_vo.yaml must equal the built-in defaults
   catkin_add_gtest(test_yaml_config test/dataset/test_yaml_config.cpp)
   target_link_libraries(test_yaml_config msd_vo_dataset)

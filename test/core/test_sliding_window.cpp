@@ -1,0 +1,385 @@
+// The sliding window: the stereo reprojection cost and its Jacobians, the bundle adjustment on a
+// known scene, every fallback planted, and the window inside the pipeline on the synthetic drive.
+
+#include "msd_vo/core/sliding_window.h"
+#include "msd_vo/core/stereo_odometry.h"
+#include "msd_vo/core/stereo_reprojection_cost.h"
+#include "msd_vo/core/window_bundle_adjuster.h"
+
+#include "synthetic_drive.h"
+
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace msd_vo
+{
+namespace
+{
+
+StereoCamera kittiCamera()
+{
+  StereoCamera camera;
+  camera.fx = 718.856;
+  camera.fy = 718.856;
+  camera.cx = 607.19;
+  camera.cy = 185.22;
+  camera.baseline = 0.537;
+  return camera;
+}
+
+Eigen::Isometry3d poseOf(double x, double y, double z, double rx, double ry, double rz)
+{
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d r(rx, ry, rz);
+  if (r.norm() > 0.0)
+    pose.linear() = Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(x, y, z);
+  return pose;
+}
+
+TEST(StereoReprojectionCost, ResidualIsTheStereoProjectionError)
+{
+  const StereoCamera camera = kittiCamera();
+  const Eigen::Isometry3d world_from_cam = poseOf(0.3, -0.1, 2.0, 0.02, -0.05, 0.01);
+  const Eigen::Vector3d point(1.5, -0.7, 14.0);
+  const Eigen::Vector3d in_cam = world_from_cam.inverse() * point;
+  const Eigen::Vector2d left = camera.projectLeft(in_cam) + Eigen::Vector2d(0.3, -0.2);
+  const Eigen::Vector2d right = camera.projectRight(in_cam) + Eigen::Vector2d(-0.4, 0.1);
+  const StereoReprojectionCost cost(camera, world_from_cam.inverse(), left, right);
+  const double zero[6] = { 0, 0, 0, 0, 0, 0 };
+  double r[4];
+  ASSERT_TRUE(cost(zero, point.data(), r));
+  EXPECT_NEAR(r[0], -0.3, 1e-9);
+  EXPECT_NEAR(r[1], 0.2, 1e-9);
+  EXPECT_NEAR(r[2], 0.4, 1e-9);
+  EXPECT_NEAR(r[3], -0.1, 1e-9);
+
+  // A correction d moves the camera to world_from_cam * [R(phi) | rho]: the same residual as the
+  // base pose replaced by that pose.
+  const double d[6] = { 0.05, -0.02, 0.1, 0.01, 0.02, -0.03 };
+  const Eigen::Isometry3d moved = applyRightCorrection(world_from_cam, d);
+  const StereoReprojectionCost at_moved(camera, moved.inverse(), left, right);
+  double r_moved[4];
+  ASSERT_TRUE(cost(d, point.data(), r));
+  ASSERT_TRUE(at_moved(zero, point.data(), r_moved));
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR(r[i], r_moved[i], 1e-9) << i;
+
+  // Behind the camera: the evaluation fails.
+  const Eigen::Vector3d behind = world_from_cam * Eigen::Vector3d(0.0, 0.0, -3.0);
+  EXPECT_FALSE(cost(zero, behind.data(), r));
+}
+
+TEST(StereoReprojectionCost, AutoDiffJacobiansMatchCentralDifferences)
+{
+  const StereoCamera camera = kittiCamera();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial)
+  {
+    const Eigen::Isometry3d world_from_cam =
+        poseOf(unit(rng), 0.2 * unit(rng), 3.0 * unit(rng), 0.1 * unit(rng), 0.2 * unit(rng), 0.1 * unit(rng));
+    const Eigen::Vector3d point = world_from_cam * Eigen::Vector3d(8.0 * unit(rng), 2.0 * unit(rng), 10.0 + 5.0 * unit(rng));
+    const Eigen::Vector2d left(600.0 + 100.0 * unit(rng), 180.0 + 50.0 * unit(rng));
+    const Eigen::Vector2d right = left - Eigen::Vector2d(20.0, 0.0);
+    double correction[6];
+    for (double& c : correction)
+      c = 0.02 * unit(rng);
+    const double* parameters[2] = { correction, point.data() };
+
+    ceres::AutoDiffCostFunction<StereoReprojectionCost, 4, 6, 3> analytic(
+        new StereoReprojectionCost(camera, world_from_cam.inverse(), left, right));
+    ceres::NumericDiffCostFunction<StereoReprojectionCost, ceres::CENTRAL, 4, 6, 3> numeric(
+        new StereoReprojectionCost(camera, world_from_cam.inverse(), left, right));
+    double r_a[4], r_n[4];
+    Eigen::Matrix<double, 4, 6, Eigen::RowMajor> jp_a, jp_n;
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> jx_a, jx_n;
+    double* j_a[2] = { jp_a.data(), jx_a.data() };
+    double* j_n[2] = { jp_n.data(), jx_n.data() };
+    ASSERT_TRUE(analytic.Evaluate(parameters, r_a, j_a));
+    ASSERT_TRUE(numeric.Evaluate(parameters, r_n, j_n));
+    // Relative to the Jacobian's size (hundreds of px per m or rad).
+    EXPECT_LT((jp_a - jp_n).norm(), 1e-6 * jp_a.norm()) << "pose, trial " << trial << "\n" << jp_a << "\n" << jp_n;
+    EXPECT_LT((jx_a - jx_n).norm(), 1e-6 * jx_a.norm()) << "point, trial " << trial << "\n" << jx_a << "\n" << jx_n;
+    EXPECT_GT(jp_a.norm(), 1.0);
+  }
+}
+
+/// Five keyframes driving forward along z past 150 points, exact observations, and the same
+/// problem with the poses (but the first) and the points perturbed.
+struct KnownWindow
+{
+  StereoCamera camera = kittiCamera();
+  WindowProblem truth;
+  WindowProblem perturbed;
+
+  explicit KnownWindow(int points = 150, double noise_px = 0.0)
+  {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    for (int f = 0; f < 5; ++f)
+      truth.poses.push_back(poseOf(0.05 * f, 0.0, 1.0 * f, 0.0, 0.01 * f, 0.0));
+    for (int i = 0; i < points; ++i)
+      truth.points.emplace_back(10.0 * unit(rng), 2.0 * unit(rng), 15.0 + 10.0 * unit(rng));
+    for (int f = 0; f < 5; ++f)
+    {
+      for (int i = 0; i < points; ++i)
+      {
+        const Eigen::Vector3d p = truth.poses[f].inverse() * truth.points[i];
+        WindowObservation o;
+        o.keyframe = f;
+        o.point = i;
+        o.left = camera.projectLeft(p) + noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+        o.right = camera.projectRight(p) + noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+        truth.observations.push_back(o);
+      }
+    }
+    perturbed = truth;
+    for (int f = 1; f < 5; ++f)
+      perturbed.poses[f] = perturbed.poses[f] * poseOf(0.03 * f, -0.02, 0.05, 0.002, -0.003, 0.001 * f);
+    for (auto& p : perturbed.points)
+      p += Eigen::Vector3d(0.05 * unit(rng), 0.05 * unit(rng), 0.2 * unit(rng));
+  }
+};
+
+WindowParams windowParams()
+{
+  WindowParams params;
+  params.window_size = 5;
+  params.max_iterations = 50;
+  params.function_tolerance = 1e-10;
+  return params;
+}
+
+TEST(WindowBundleAdjuster, RecoversKnownPosesAndKeepsTheOldestFixed)
+{
+  const KnownWindow scene;
+  const WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
+  ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
+  EXPECT_TRUE(solution.poses[0].matrix() == scene.perturbed.poses[0].matrix());
+  for (int f = 1; f < 5; ++f)
+  {
+    EXPECT_LT((solution.poses[f].translation() - scene.truth.poses[f].translation()).norm(), 1e-6) << f;
+    EXPECT_LT(Eigen::AngleAxisd(solution.poses[f].linear().transpose() * scene.truth.poses[f].linear()).angle(), 1e-8)
+        << f;
+  }
+  for (std::size_t i = 0; i < scene.truth.points.size(); ++i)
+    EXPECT_LT((solution.points[i] - scene.truth.points[i]).norm(), 1e-5) << i;
+  EXPECT_LT(solution.final_rms_px, 1e-5);
+  EXPECT_GT(solution.initial_rms_px, 1.0);
+}
+
+TEST(WindowBundleAdjuster, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
+{
+  // 0.5 px noise on every coordinate: over 40 noise draws, the mean NEES of the newest motion
+  // (6 dof) against the truth is near 6 with covariance_scale 1.
+  WindowParams params = windowParams();
+  params.covariance_scale = 1.0;
+  double nees = 0.0;
+  const int draws = 40;
+  for (int draw = 0; draw < draws; ++draw)
+  {
+    KnownWindow scene(150, 0.0);
+    std::mt19937 rng(100 + draw);
+    std::normal_distribution<double> noise(0.0, 0.5);
+    for (auto& o : scene.perturbed.observations)
+    {
+      o.left += Eigen::Vector2d(noise(rng), noise(rng));
+      o.right += Eigen::Vector2d(noise(rng), noise(rng));
+    }
+    const WindowSolution solution = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+    ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
+    ASSERT_TRUE(solution.has_covariance);
+    const Eigen::Isometry3d estimated = solution.poses[3].inverse() * solution.poses[4];
+    const Eigen::Isometry3d truth = scene.truth.poses[3].inverse() * scene.truth.poses[4];
+    const Eigen::Isometry3d error = estimated.inverse() * truth;  // true = estimate * Exp(e)
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = error.translation();
+    const Eigen::AngleAxisd rotation(error.linear());
+    e.tail<3>() = rotation.angle() * rotation.axis();
+    nees += e.dot(solution.motion_covariance.ldlt().solve(e));
+  }
+  nees /= draws;
+  EXPECT_GT(nees, 3.0);
+  EXPECT_LT(nees, 10.0);
+}
+
+TEST(WindowBundleAdjuster, TooFewPointsFallsBack)
+{
+  const KnownWindow scene(10);
+  const WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::TooFewPoints);
+  EXPECT_NE(solution.reason.find("min_points"), std::string::npos) << solution.reason;
+  EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
+}
+
+TEST(WindowBundleAdjuster, NanFallsBack)
+{
+  KnownWindow scene;
+  scene.perturbed.points[17].y() = std::numeric_limits<double>::quiet_NaN();
+  WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::NotFinite) << solution.reason;
+  scene = KnownWindow();
+  scene.perturbed.observations[5].right.x() = std::numeric_limits<double>::infinity();
+  solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::NotFinite) << solution.reason;
+  EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
+}
+
+TEST(WindowBundleAdjuster, SolverFailureFallsBack)
+{
+  // Every point behind the newest camera: no residual can be evaluated at the start.
+  KnownWindow scene;
+  for (auto& p : scene.perturbed.points)
+    p = scene.perturbed.poses[4] * Eigen::Vector3d(0.0, 0.0, -5.0);
+  const WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::SolverFailed) << solution.reason;
+  EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
+}
+
+TEST(WindowBundleAdjuster, NoConvergenceFallsBack)
+{
+  const KnownWindow scene;
+  WindowParams params = windowParams();
+  params.max_iterations = 1;
+  const WindowSolution solution = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::NotConverged) << solution.reason;
+  EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
+}
+
+TEST(WindowBundleAdjuster, TooLargeCorrectionFallsBack)
+{
+  const KnownWindow scene;  // the newest pose is 0.12 m off
+  WindowParams params = windowParams();
+  params.max_correction_m = 0.05;
+  const WindowSolution solution = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+  EXPECT_EQ(solution.status, WindowStatus::TooLargeCorrection) << solution.reason;
+  EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
+}
+
+TEST(SlidingWindow, KeepsTheLastKeyframesAndTheirTracks)
+{
+  WindowParams params;
+  params.window_size = 3;
+  SlidingWindow window(params);
+  window.restart(Eigen::Isometry3d::Identity());
+  window.observeNewest(TrackObservation{ 0, { 100, 100 }, { 90, 100 } });
+  window.observeNewest(TrackObservation{ 1, { 200, 100 }, { 190, 100 } });
+  window.addKeyframe(Eigen::Isometry3d::Identity(), { TrackObservation{ 0, { 101, 100 }, { 91, 100 } } });
+  window.addKeyframe(Eigen::Isometry3d::Identity(), { TrackObservation{ 2, { 300, 100 }, { 290, 100 } } });
+  EXPECT_EQ(window.keyframes(), 3);
+  EXPECT_EQ(window.tracks(), 3);
+  // The first keyframe drops out: track 1 was only seen there.
+  window.addKeyframe(Eigen::Isometry3d::Identity(), {});
+  EXPECT_EQ(window.keyframes(), 3);
+  EXPECT_EQ(window.tracks(), 2);
+  window.clear();
+  EXPECT_EQ(window.keyframes(), 0);
+  EXPECT_EQ(window.tracks(), 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The window in the pipeline.
+
+const SyntheticDrive& drive()
+{
+  static const SyntheticDrive instance(40);
+  return instance;
+}
+
+std::vector<FrameResult> runWith(const WindowParams& window)
+{
+  StereoOdometryParams params;
+  params.window = window;
+  StereoOdometry odometry(drive().options.camera, params);
+  std::vector<FrameResult> results;
+  drive().feed(odometry, 0, drive().options.frames, &results);
+  return results;
+}
+
+double finalPositionError(const std::vector<FrameResult>& results)
+{
+  return (results.back().pose.translation() - drive().ground_truth[results.size() - 1].translation()).norm();
+}
+
+TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
+{
+  WindowParams window;
+  const std::vector<FrameResult> frame_to_frame = runWith(window);
+  window.window_size = 5;
+  const std::vector<FrameResult> windowed = runWith(window);
+  int refined = 0;
+  int keyframes = 0;
+  double age_sum = 0.0;
+  for (std::size_t i = 1; i < windowed.size(); ++i)
+  {
+    ASSERT_TRUE(windowed[i].ok()) << i << ": " << windowed[i].reason;
+    EXPECT_EQ(frame_to_frame[i].window_status, WindowStatus::Off);
+    // The keyframes are the new reference frames; the others are tracked against the last one.
+    keyframes += windowed[i].reference_changed ? 1 : 0;
+    EXPECT_EQ(windowed[i].window_status == WindowStatus::NotKeyframe, !windowed[i].reference_changed) << i;
+    refined += windowed[i].window_status == WindowStatus::Refined ? 1 : 0;
+    age_sum += windowed[i].track_age_mean;
+    EXPECT_TRUE(windowed[i].motion_covariance.allFinite());
+    EXPECT_GT(windowed[i].motion_covariance.determinant(), 0.0);
+  }
+  EXPECT_GE(keyframes, 25);
+  EXPECT_GE(refined, keyframes - 2);
+  EXPECT_EQ(windowed.back().window_keyframes, 5);
+  EXPECT_GT(windowed.back().window_points, 20);
+  // Tracks: the inliers have been matched through several frames (2 = only the last pair); the
+  // bookkeeping is the same with and without the window.
+  const double mean_age = age_sum / (windowed.size() - 1);
+  std::cout << "mean track age of the inliers " << mean_age << " frames\n";
+  EXPECT_GT(mean_age, 2.5);
+  EXPECT_GE(windowed.back().track_age_median, 2.0);
+  EXPECT_EQ(windowed[10].track_age_mean, frame_to_frame[10].track_age_mean);
+  // More accurate than frame-to-frame on the drive's end.
+  const double error_f2f = finalPositionError(frame_to_frame);
+  const double error_window = finalPositionError(windowed);
+  std::cout << "final position error: frame-to-frame " << error_f2f << " m, window 5 " << error_window << " m\n";
+  EXPECT_LT(error_window, error_f2f);
+}
+
+TEST(SlidingWindowPipeline, AWindowThatCannotBeSolvedKeepsTheFrameToFrameEstimate)
+{
+  WindowParams window;
+  const std::vector<FrameResult> frame_to_frame = runWith(window);
+  window.window_size = 5;
+  // Planted: no window has enough points; then every refinement is refused as too large.
+  for (int plant = 0; plant < 2; ++plant)
+  {
+    WindowParams planted = window;
+    if (plant == 0)
+      planted.min_points = 1000000;
+    else
+      planted.max_correction_m = 1e-9;
+    const std::vector<FrameResult> results = runWith(planted);
+    const WindowStatus planted_status = plant == 0 ? WindowStatus::TooFewPoints : WindowStatus::TooLargeCorrection;
+    for (std::size_t i = 1; i < results.size(); ++i)
+    {
+      ASSERT_TRUE(results[i].ok()) << i;
+      const WindowStatus expected = results[i].reference_changed ? planted_status : WindowStatus::NotKeyframe;
+      EXPECT_EQ(results[i].window_status, expected) << i << ": " << toString(results[i].window_status);
+      EXPECT_EQ(results[i].window_reason.empty(), !results[i].reference_changed) << i;
+      // The frame-to-frame pose, bit for bit: the fallback is exact.
+      EXPECT_TRUE(results[i].pose.matrix() == frame_to_frame[i].pose.matrix()) << i;
+      EXPECT_TRUE(results[i].motion_covariance == frame_to_frame[i].motion_covariance) << i;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace msd_vo
+
+// catkin_add_gtest links gtest without gtest_main on Debian.
+int main(int argc, char** argv)
+{
+  testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
