@@ -94,6 +94,10 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   WindowParams& w = p.window;
   v.visit("window/window_size", w.window_size,
           "keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)");
+  v.visit("window/anchor_tracks", w.anchor_tracks,
+          "refine each observation of a track against its patch where it was born");
+  v.visit("window/prefer_tracked", w.prefer_tracked,
+          "bucketing keeps already tracked matches first (the longest tracks first)");
   v.visit("window/loss", w.loss, "robust loss of the window's reprojection error: huber, cauchy or none");
   v.visit("window/loss_scale_px", w.loss_scale_px, "scale of the robust loss [px]");
   v.visit("window/max_iterations", w.max_iterations, "solver iterations per window refinement");

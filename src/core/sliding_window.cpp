@@ -105,6 +105,19 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
   return solution;
 }
 
+void SlidingWindow::setPatch(int track, const cv::Mat& patch)
+{
+  auto found = tracks_.find(track);
+  if (found != tracks_.end())
+    patch.copyTo(found->second.patch);
+}
+
+cv::Mat SlidingWindow::patch(int track) const
+{
+  auto found = tracks_.find(track);
+  return found == tracks_.end() ? cv::Mat() : found->second.patch;
+}
+
 void SlidingWindow::transform(const Eigen::Isometry3d& new_from_old)
 {
   for (Keyframe& keyframe : keyframes_)

@@ -363,6 +363,13 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
                                                          current_->stereo,
                                                          quads_);
   result.counts.circular_matches = static_cast<int>(quads_.size());
+  if (window_->enabled() && params_.window.prefer_tracked)
+  {
+    // Bucketing keeps the most similar matches of a block first; with the window, the features
+    // already tracked (the longest tracks first) go before them, so that tracks grow longer.
+    for (QuadMatch& quad : quads_)
+      quad.distance -= 1000.0f * static_cast<float>(reference_->track_age[quad.left_ref]);
+  }
   selectBuckets(quads_, current_->features[0], current_->image[0].size(), params_.bucketing, bucketed_);
   buildCorrespondences(bucketed_);
   result.counts.bucketed_matches = static_cast<int>(correspondences_.size());
@@ -481,6 +488,8 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
   correspondences_.clear();
   reference_pixels_.clear();
   correspondence_keypoints_.clear();
+  correspondence_right_.clear();
+  correspondence_offset_ = disparity_offset_;
   const auto& left_ref = reference_->features[0].keypoints;
   const auto& right_ref = reference_->features[1].keypoints;
   const auto& left_cur = current_->features[0].keypoints;
@@ -516,6 +525,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
     correspondences_.push_back(c);
     reference_pixels_.emplace_back(pl_ref.x, pl_ref.y);
     correspondence_keypoints_.emplace_back(quad.left_ref, quad.left_cur);
+    correspondence_right_.push_back(quad.right_cur);
   }
 }
 
@@ -562,6 +572,10 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
 {
   const Clock::time_point start = Clock::now();
   const bool windowed = window_->enabled();
+  const bool anchored = windowed && params_.window.anchor_tracks && params_.refinement.enabled;
+  const int radius = params_.refinement.patch_radius_px + 1;  // the refiner's bias fit needs one pixel more
+  const cv::Rect image_rect(0, 0, current_->image[0].cols, current_->image[0].rows);
+  SubpixelRefiner refiner(params_.refinement);
   track_ages_.clear();
   window_observations_.clear();
   for (int i : estimate.inliers)
@@ -569,20 +583,39 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
     const StereoCorrespondence& c = correspondences_[i];
     const int ref_keypoint = correspondence_keypoints_[i].first;
     const int cur_keypoint = correspondence_keypoints_[i].second;
+    const cv::Point anchor = current_->features[0].keypoints[cur_keypoint].pt;
     int& id = reference_->track_id[ref_keypoint];
-    if (id < 0)
+    const bool born = id < 0;
+    if (born)
     {
-      // A track is born in the reference frame, the keyframe it was first matched from.
+      // A track is born in the reference frame, the keyframe it was first matched from; its four
+      // observations of this pair are refined against the current left patch, which becomes its
+      // appearance.
       id = next_track_id_++;
       reference_->track_age[ref_keypoint] = 1;
       if (windowed)
         window_->observeNewest(TrackObservation{ id, c.ref_left, c.ref_right });
+      const cv::Rect patch(anchor.x - radius, anchor.y - radius, 2 * radius + 1, 2 * radius + 1);
+      if (anchored && (patch & image_rect) == patch)
+        window_->setPatch(id, current_->image[0](patch));
     }
     current_->track_id[cur_keypoint] = id;
     current_->track_age[cur_keypoint] = reference_->track_age[ref_keypoint] + 1;
     track_ages_.push_back(current_->track_age[cur_keypoint]);
-    if (windowed && keyframe)
-      window_observations_.push_back(TrackObservation{ id, c.left, c.right });
+    if (!windowed || !keyframe)
+      continue;
+    TrackObservation observation{ id, c.left, c.right };
+    const cv::Mat patch = born || !anchored ? cv::Mat() : window_->patch(id);
+    cv::Point2f left;
+    cv::Point2f right;
+    if (!patch.empty() && refiner.setAnchor(patch, cv::Point(radius, radius)) &&
+        refiner.refine(current_->image[0], anchor, left) &&
+        refiner.refine(current_->image[1], current_->features[1].keypoints[correspondence_right_[i]].pt, right))
+    {
+      observation.left = Eigen::Vector2d(left.x, left.y);
+      observation.right = Eigen::Vector2d(right.x - correspondence_offset_, right.y);
+    }
+    window_observations_.push_back(observation);
   }
   if (!track_ages_.empty())
   {

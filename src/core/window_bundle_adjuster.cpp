@@ -88,6 +88,98 @@ bool finiteProblem(const WindowProblem& problem)
   return true;
 }
 
+
+// The marginal covariance of the last motion, from the normal equations at the solution: the
+// points eliminated by the Schur complement (each couples only to the keyframes that see it), the
+// reduced camera matrix over the free keyframes inverted. Hand-written: ceres::Covariance
+// (SPARSE_QR over all parameters) cost twice the solve itself per keyframe, and Ceres does not
+// expose the reduced camera system its DENSE_SCHUR solver builds.
+bool motionCovariance(const WindowProblem& problem, const std::vector<int>& seen, const std::vector<double>& corrections,
+                      const std::vector<double>& coordinates, const ceres::LossFunction* loss,
+                      const StereoCamera& camera, Matrix6d* relative)
+{
+  const int keyframes = static_cast<int>(problem.poses.size());
+  const int points = static_cast<int>(problem.points.size());
+  const int free = keyframes - 1;  // keyframe 0 is fixed
+  Eigen::MatrixXd reduced = Eigen::MatrixXd::Zero(6 * free, 6 * free);
+  std::vector<std::vector<int>> observations_of(points);
+  for (int k = 0; k < static_cast<int>(problem.observations.size()); ++k)
+  {
+    if (seen[problem.observations[k].point] >= 2)
+      observations_of[problem.observations[k].point].push_back(k);
+  }
+  std::vector<Eigen::Matrix<double, 6, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, 6, 3>>> coupling;
+  std::vector<int> coupled_pose;
+  for (int p = 0; p < points; ++p)
+  {
+    if (observations_of[p].empty())
+      continue;
+    Eigen::Matrix3d point_block = Eigen::Matrix3d::Zero();
+    coupling.clear();
+    coupled_pose.clear();
+    for (int k : observations_of[p])
+    {
+      const WindowObservation& o = problem.observations[k];
+      const StereoReprojectionFactor factor(camera, problem.poses[o.keyframe].inverse(), o.left, o.right);
+      const double* parameters[2] = { &corrections[6 * o.keyframe], &coordinates[3 * o.point] };
+      Eigen::Vector4d r;
+      Eigen::Matrix<double, 4, 6, Eigen::RowMajor> j_pose;
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> j_point;
+      double* jacobians[2] = { j_pose.data(), j_point.data() };
+      if (!factor.Evaluate(parameters, r.data(), jacobians))
+        return false;
+      // The robust loss as an iteratively reweighted least-squares weight rho'(|r|^2).
+      double weight = 1.0;
+      if (loss != nullptr)
+      {
+        double rho[3];
+        loss->Evaluate(r.squaredNorm(), rho);
+        weight = rho[1];
+      }
+      point_block += weight * j_point.transpose() * j_point;
+      if (o.keyframe == 0)
+        continue;
+      const int f = o.keyframe - 1;
+      reduced.block<6, 6>(6 * f, 6 * f) += weight * j_pose.transpose() * j_pose;
+      coupling.push_back(weight * j_pose.transpose() * j_point);
+      coupled_pose.push_back(f);
+    }
+    const Eigen::Matrix3d point_inverse = point_block.inverse();
+    if (!point_inverse.allFinite())
+      return false;
+    for (std::size_t a = 0; a < coupling.size(); ++a)
+    {
+      for (std::size_t b = 0; b < coupling.size(); ++b)
+        reduced.block<6, 6>(6 * coupled_pose[a], 6 * coupled_pose[b]) -= coupling[a] * point_inverse * coupling[b].transpose();
+    }
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
+  if (ldlt.info() != Eigen::Success)
+    return false;
+  // Only the columns of the two newest keyframes are needed.
+  const int columns = free >= 2 ? 12 : 6;
+  Eigen::MatrixXd unit = Eigen::MatrixXd::Zero(6 * free, columns);
+  unit.bottomRightCorner(columns, columns).setIdentity();
+  const Eigen::MatrixXd solved = ldlt.solve(unit);
+  if (!solved.allFinite())
+    return false;
+  const Matrix6d bb = solved.bottomRightCorner<6, 6>();
+  Matrix6d aa = Matrix6d::Zero();
+  Matrix6d ab = Matrix6d::Zero();
+  if (free >= 2)
+  {
+    aa = solved.block<6, 6>(6 * (free - 2), 0);
+    ab = solved.block<6, 6>(6 * (free - 2), 6);
+  }
+  // T_rel = T_prev^-1 T_new; perturbing T_prev Exp(a), T_new Exp(b): e_rel = b - Ad(T_rel^-1) a.
+  const Eigen::Isometry3d prev_pose = applyRightCorrection(problem.poses[keyframes - 2], &corrections[6 * (keyframes - 2)]);
+  const Eigen::Isometry3d new_pose = applyRightCorrection(problem.poses[keyframes - 1], &corrections[6 * (keyframes - 1)]);
+  const Matrix6d a = adjoint((prev_pose.inverse() * new_pose).inverse());
+  *relative = bb - a * ab - ab.transpose() * a.transpose() + a * aa * a.transpose();
+  *relative = 0.5 * (*relative + relative->transpose()).eval();
+  return true;
+}
+
 }  // namespace
 
 WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const WindowProblem& problem) const
@@ -146,8 +238,7 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
   {
     if (seen[o.point] < 2)
       continue;
-    ceres::CostFunction* cost = new ceres::AutoDiffCostFunction<StereoReprojectionCost, 4, 6, 3>(
-        new StereoReprojectionCost(camera, cam_from_world[o.keyframe], o.left, o.right));
+    ceres::CostFunction* cost = new StereoReprojectionFactor(camera, cam_from_world[o.keyframe], o.left, o.right);
     ba.AddResidualBlock(cost, loss.get(), &corrections[6 * o.keyframe], &coordinates[3 * o.point]);
     ++residual_blocks;
   }
@@ -198,29 +289,12 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
 
   if (params_.window_covariance)
   {
-    // Marginal covariance of the two newest corrections (the points and the other poses
-    // marginalised out). The oldest block is constant: Ceres gives it zero covariance.
-    const double* previous = &corrections[6 * (keyframes - 2)];
-    ceres::Covariance::Options covariance_options;
-    covariance_options.num_threads = 1;
-    ceres::Covariance covariance(covariance_options);
-    const std::vector<std::pair<const double*, const double*>> blocks = { { previous, previous },
-                                                                          { previous, newest },
-                                                                          { newest, newest } };
-    Eigen::Matrix<double, 6, 6, Eigen::RowMajor> aa, ab, bb;
-    if (covariance.Compute(blocks, &ba) && covariance.GetCovarianceBlock(previous, previous, aa.data()) &&
-        covariance.GetCovarianceBlock(previous, newest, ab.data()) &&
-        covariance.GetCovarianceBlock(newest, newest, bb.data()))
+    Matrix6d relative;
+    if (motionCovariance(problem, seen, corrections, coordinates, loss.get(), camera, &relative))
     {
-      // T_rel = T_prev^-1 T_new; perturbing T_prev Exp(a), T_new Exp(b): e_rel = b - Ad(T_rel^-1) a.
-      const Eigen::Isometry3d prev_pose = applyRightCorrection(problem.poses[keyframes - 2], previous);
-      const Eigen::Isometry3d new_pose = applyRightCorrection(problem.poses[keyframes - 1], newest);
-      const Matrix6d a = adjoint((prev_pose.inverse() * new_pose).inverse());
-      const Matrix6d ab_plain = ab;
-      Matrix6d relative = Matrix6d(bb) - a * ab_plain - ab_plain.transpose() * a.transpose() + a * Matrix6d(aa) * a.transpose();
       const double dof = std::max(1.0, residuals - 3.0 * used_points - 6.0 * (keyframes - 1));
       const double variance = std::max(2.0 * summary.final_cost / dof, 0.05 * 0.05);
-      relative = 0.5 * (relative + relative.transpose()).eval() * (params_.covariance_scale * variance);
+      relative *= params_.covariance_scale * variance;
       const Eigen::LLT<Matrix6d> llt(relative);
       if (relative.allFinite() && llt.info() == Eigen::Success)
       {

@@ -75,6 +75,8 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/disparity_offset_std_px", { "0" } },
     { "odometry/disparity_offset_max_information", { "1" } },  // < 1 / disparity_offset_std_px^2 (100)
     { "window/window_size", { "0", "101" } },
+    { "window/anchor_tracks", {} },
+    { "window/prefer_tracked", {} },
     { "window/loss", { "bogus" } },
     { "window/loss_scale_px", { "0" } },
     { "window/max_iterations", { "0" } },

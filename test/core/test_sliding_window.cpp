@@ -74,7 +74,7 @@ TEST(StereoReprojectionCost, ResidualIsTheStereoProjectionError)
   EXPECT_FALSE(cost(zero, behind.data(), r));
 }
 
-TEST(StereoReprojectionCost, AutoDiffJacobiansMatchCentralDifferences)
+TEST(StereoReprojectionCost, JacobiansMatchAutoDiffAndCentralDifferences)
 {
   const StereoCamera camera = kittiCamera();
   std::mt19937 rng(7);
@@ -95,17 +95,26 @@ TEST(StereoReprojectionCost, AutoDiffJacobiansMatchCentralDifferences)
         new StereoReprojectionCost(camera, world_from_cam.inverse(), left, right));
     ceres::NumericDiffCostFunction<StereoReprojectionCost, ceres::CENTRAL, 4, 6, 3> numeric(
         new StereoReprojectionCost(camera, world_from_cam.inverse(), left, right));
-    double r_a[4], r_n[4];
-    Eigen::Matrix<double, 4, 6, Eigen::RowMajor> jp_a, jp_n;
-    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> jx_a, jx_n;
+    const StereoReprojectionFactor factor(camera, world_from_cam.inverse(), left, right);
+    double r_a[4], r_n[4], r_f[4];
+    Eigen::Matrix<double, 4, 6, Eigen::RowMajor> jp_a, jp_n, jp_f;
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> jx_a, jx_n, jx_f;
     double* j_a[2] = { jp_a.data(), jx_a.data() };
     double* j_n[2] = { jp_n.data(), jx_n.data() };
+    double* j_f[2] = { jp_f.data(), jx_f.data() };
     ASSERT_TRUE(analytic.Evaluate(parameters, r_a, j_a));
     ASSERT_TRUE(numeric.Evaluate(parameters, r_n, j_n));
+    ASSERT_TRUE(factor.Evaluate(parameters, r_f, j_f));
     // Relative to the Jacobian's size (hundreds of px per m or rad).
     EXPECT_LT((jp_a - jp_n).norm(), 1e-6 * jp_a.norm()) << "pose, trial " << trial << "\n" << jp_a << "\n" << jp_n;
     EXPECT_LT((jx_a - jx_n).norm(), 1e-6 * jx_a.norm()) << "point, trial " << trial << "\n" << jx_a << "\n" << jx_n;
     EXPECT_GT(jp_a.norm(), 1.0);
+    // The hand-written Jacobians of the factor the solver uses: the same as both.
+    for (int k = 0; k < 4; ++k)
+      EXPECT_NEAR(r_f[k], r_a[k], 1e-9) << k;
+    EXPECT_LT((jp_f - jp_a).norm(), 1e-9 * jp_a.norm()) << "pose, trial " << trial << "\n" << jp_f << "\n" << jp_a;
+    EXPECT_LT((jx_f - jx_a).norm(), 1e-9 * jx_a.norm()) << "point, trial " << trial << "\n" << jx_f << "\n" << jx_a;
+    EXPECT_LT((jp_f - jp_n).norm(), 1e-6 * jp_a.norm()) << "pose, trial " << trial;
   }
 }
 
@@ -332,13 +341,18 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   EXPECT_GE(refined, keyframes - 2);
   EXPECT_EQ(windowed.back().window_keyframes, 5);
   EXPECT_GT(windowed.back().window_points, 20);
-  // Tracks: the inliers have been matched through several frames (2 = only the last pair); the
-  // bookkeeping is the same with and without the window.
+  // Tracks: the inliers have been matched through several frames (2 = only the last pair), longer
+  // with the window, whose bucketing keeps the tracked matches first (window/prefer_tracked).
+  double age_sum_f2f = 0.0;
+  for (std::size_t i = 1; i < frame_to_frame.size(); ++i)
+    age_sum_f2f += frame_to_frame[i].track_age_mean;
   const double mean_age = age_sum / (windowed.size() - 1);
-  std::cout << "mean track age of the inliers " << mean_age << " frames\n";
-  EXPECT_GT(mean_age, 2.5);
-  EXPECT_GE(windowed.back().track_age_median, 2.0);
-  EXPECT_EQ(windowed[10].track_age_mean, frame_to_frame[10].track_age_mean);
+  const double mean_age_f2f = age_sum_f2f / (frame_to_frame.size() - 1);
+  std::cout << "mean track age of the inliers: frame-to-frame " << mean_age_f2f << ", window " << mean_age
+            << " frames\n";
+  EXPECT_GT(mean_age_f2f, 2.5);
+  EXPECT_GT(mean_age, mean_age_f2f + 0.5);
+  EXPECT_GE(windowed.back().track_age_median, 3.0);
   // More accurate than frame-to-frame on the drive's end.
   const double error_f2f = finalPositionError(frame_to_frame);
   const double error_window = finalPositionError(windowed);
@@ -351,6 +365,7 @@ TEST(SlidingWindowPipeline, AWindowThatCannotBeSolvedKeepsTheFrameToFrameEstimat
   WindowParams window;
   const std::vector<FrameResult> frame_to_frame = runWith(window);
   window.window_size = 5;
+  window.prefer_tracked = false;  // the frame-to-frame bucketing, so that the poses can be compared
   // Planted: no window has enough points; then every refinement is refused as too large.
   for (int plant = 0; plant < 2; ++plant)
   {

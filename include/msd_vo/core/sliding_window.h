@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 
 #include <deque>
 #include <unordered_map>
@@ -60,6 +61,16 @@ public:
    */
   WindowSolution refine(const StereoCamera& camera);
 
+  /**
+   * @brief Keeps a copy of @p patch as the appearance of @p track (ignored for an unknown track):
+   *        every later observation is refined against it, so that all observations of a track are
+   *        of one scene point (see SubpixelRefiner).
+   */
+  void setPatch(int track, const cv::Mat& patch);
+
+  /// @brief The patch given to setPatch() for @p track; empty when there is none.
+  cv::Mat patch(int track) const;
+
   /// @brief Moves every pose and point: world_new = @p new_from_old * world_old (setPose()).
   void transform(const Eigen::Isometry3d& new_from_old);
 
@@ -83,6 +94,7 @@ private:
     Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< world frame [m], when has_point
     bool has_point = false;
     int observations = 0;  ///< in the window's keyframes
+    cv::Mat patch;         ///< appearance where the track was born (left image)
   };
 
   void dropOldest();

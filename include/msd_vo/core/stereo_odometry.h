@@ -181,6 +181,8 @@ private:
   std::vector<StereoCorrespondence> correspondences_;
   std::vector<Eigen::Vector2f> reference_pixels_;
   std::vector<std::pair<int, int>> correspondence_keypoints_;  // (left_ref, left_cur) keypoint of each correspondence
+  std::vector<int> correspondence_right_;                      // right_cur keypoint of each correspondence
+  double correspondence_offset_ = 0.0;                         // disparity offset removed from their right u [px]
   std::vector<TrackObservation> window_observations_;
   std::vector<int> track_ages_;
 };

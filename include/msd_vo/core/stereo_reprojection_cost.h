@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 
 namespace msd_vo
 {
@@ -79,6 +80,89 @@ private:
   double fx_, fy_, cx_, cy_, baseline_;
   double rotation_[9];  // cam <- world of the base pose, row-major
   double translation_[3];
+  Eigen::Vector2d left_;
+  Eigen::Vector2d right_;
+};
+
+/**
+ * @brief The same residual as StereoReprojectionCost with hand-written Jacobians (the window's
+ *        solver evaluates them on every iteration; auto-diff took about half of its time).
+ *
+ * X = R(phi)^T (R0 P + t0 - rho) in the camera; d X / d rho = -R(phi)^T, d X / d P = R(phi)^T R0,
+ * d X / d phi = [X]x J_r(phi) with J_r the right Jacobian of SO(3), because
+ * R(phi + e) = R(phi) Exp(J_r(phi) e). test_sliding_window checks them against auto-diff and
+ * central differences.
+ */
+class StereoReprojectionFactor : public ceres::SizedCostFunction<4, 6, 3>
+{
+public:
+  StereoReprojectionFactor(const StereoCamera& camera, const Eigen::Isometry3d& cam_from_world,
+                           const Eigen::Vector2d& left, const Eigen::Vector2d& right)
+    : camera_(camera), cam_from_world_(cam_from_world), left_(left), right_(right)
+  {
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override
+  {
+    const double* d = parameters[0];
+    const Eigen::Vector3d rho(d[0], d[1], d[2]);
+    const Eigen::Vector3d phi(d[3], d[4], d[5]);
+    const Eigen::Vector3d point(parameters[1][0], parameters[1][1], parameters[1][2]);
+    const double angle = phi.norm();
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // R(phi)
+    if (angle > 0.0)
+      rotation = Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
+    const Eigen::Vector3d p = rotation.transpose() * (cam_from_world_ * point - rho);
+    if (!(p.z() > StereoReprojectionCost::kMinDepth))
+      return false;
+    const double inv_z = 1.0 / p.z();
+    const double v = camera_.fy * p.y() * inv_z + camera_.cy;
+    residuals[0] = camera_.fx * p.x() * inv_z + camera_.cx - left_.x();
+    residuals[1] = v - left_.y();
+    residuals[2] = camera_.fx * (p.x() - camera_.baseline) * inv_z + camera_.cx - right_.x();
+    residuals[3] = v - right_.y();
+    if (jacobians == nullptr)
+      return true;
+    // d residual / d X: rows u_left, v, u_right, v.
+    Eigen::Matrix<double, 4, 3> projection;
+    const double fx_z = camera_.fx * inv_z;
+    const double fy_z = camera_.fy * inv_z;
+    projection << fx_z, 0.0, -fx_z * p.x() * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z, fx_z, 0.0,
+        -fx_z * (p.x() - camera_.baseline) * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z;
+    if (jacobians[0] != nullptr)
+    {
+      Eigen::Map<Eigen::Matrix<double, 4, 6, Eigen::RowMajor>> j(jacobians[0]);
+      j.leftCols<3>() = -projection * rotation.transpose();
+      j.rightCols<3>() = projection * skewOf(p) * rightJacobian(phi);
+    }
+    if (jacobians[1] != nullptr)
+    {
+      Eigen::Map<Eigen::Matrix<double, 4, 3, Eigen::RowMajor>> j(jacobians[1]);
+      j = projection * rotation.transpose() * cam_from_world_.linear();
+    }
+    return true;
+  }
+
+private:
+  static Eigen::Matrix3d skewOf(const Eigen::Vector3d& v)
+  {
+    Eigen::Matrix3d m;
+    m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+    return m;
+  }
+
+  /// J_r(phi) = I - (1 - cos a) / a^2 [phi]x + (a - sin a) / a^3 [phi]x^2 (series below 1e-5 rad).
+  static Eigen::Matrix3d rightJacobian(const Eigen::Vector3d& phi)
+  {
+    const double a = phi.norm();
+    const Eigen::Matrix3d k = skewOf(phi);
+    if (a < 1e-5)
+      return Eigen::Matrix3d::Identity() - 0.5 * k + k * k / 6.0;
+    return Eigen::Matrix3d::Identity() - (1.0 - std::cos(a)) / (a * a) * k + (a - std::sin(a)) / (a * a * a) * k * k;
+  }
+
+  StereoCamera camera_;
+  Eigen::Isometry3d cam_from_world_;
   Eigen::Vector2d left_;
   Eigen::Vector2d right_;
 };
