@@ -128,19 +128,19 @@ odometry:
 
 window:
   # keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)
-  window_size: 1
+  window_size: 8
   # refine each observation of a track against its patch where it was born
   anchor_tracks: true
   # bucketing keeps already tracked matches first (the longest tracks first)
-  prefer_tracked: true
+  prefer_tracked: false
   # robust loss of the window's reprojection error: huber, cauchy or none
-  loss: huber
+  loss: cauchy
   # scale of the robust loss [px]
   loss_scale_px: 1.0
   # solver iterations per window refinement
   max_iterations: 10
   # converged when an iteration changes the cost by less than this fraction
-  function_tolerance: 0.0001
+  function_tolerance: 0.001
   # dense_schur or sparse_schur
   linear_solver: dense_schur
   # fewer points seen twice (or newest-keyframe observations) keep the frame-to-frame estimate

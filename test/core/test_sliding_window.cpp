@@ -160,6 +160,7 @@ WindowParams windowParams()
 {
   WindowParams params;
   params.window_size = 5;
+  params.loss = "huber";
   params.max_iterations = 50;
   params.function_tolerance = 1e-10;
   return params;
@@ -318,9 +319,12 @@ double finalPositionError(const std::vector<FrameResult>& results)
 
 TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
 {
+  // window_size 1 against the default window.
   WindowParams window;
+  window.window_size = 1;
   const std::vector<FrameResult> frame_to_frame = runWith(window);
-  window.window_size = 5;
+  window = WindowParams();  // the defaults
+  ASSERT_GT(window.window_size, 1);
   const std::vector<FrameResult> windowed = runWith(window);
   int refined = 0;
   int keyframes = 0;
@@ -339,30 +343,37 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   }
   EXPECT_GE(keyframes, 25);
   EXPECT_GE(refined, keyframes - 2);
-  EXPECT_EQ(windowed.back().window_keyframes, 5);
+  EXPECT_EQ(windowed.back().window_keyframes, window.window_size);
   EXPECT_GT(windowed.back().window_points, 20);
-  // Tracks: the inliers have been matched through several frames (2 = only the last pair), longer
-  // with the window, whose bucketing keeps the tracked matches first (window/prefer_tracked).
-  double age_sum_f2f = 0.0;
-  for (std::size_t i = 1; i < frame_to_frame.size(); ++i)
-    age_sum_f2f += frame_to_frame[i].track_age_mean;
+  // Tracks: the inliers have been matched through several frames (2 = only the last pair); the
+  // bookkeeping is the same with and without the window, and longer with window/prefer_tracked
+  // (bucketing keeps the tracked matches first).
+  auto meanAge = [](const std::vector<FrameResult>& results) {
+    double sum = 0.0;
+    for (std::size_t i = 1; i < results.size(); ++i)
+      sum += results[i].track_age_mean;
+    return sum / (results.size() - 1);
+  };
+  WindowParams preferring = window;
+  preferring.prefer_tracked = true;
   const double mean_age = age_sum / (windowed.size() - 1);
-  const double mean_age_f2f = age_sum_f2f / (frame_to_frame.size() - 1);
-  std::cout << "mean track age of the inliers: frame-to-frame " << mean_age_f2f << ", window " << mean_age
-            << " frames\n";
-  EXPECT_GT(mean_age_f2f, 2.5);
-  EXPECT_GT(mean_age, mean_age_f2f + 0.5);
-  EXPECT_GE(windowed.back().track_age_median, 3.0);
+  const double mean_age_preferring = meanAge(runWith(preferring));
+  std::cout << "mean track age of the inliers: frame-to-frame " << meanAge(frame_to_frame) << ", window " << mean_age
+            << ", window with prefer_tracked " << mean_age_preferring << " frames\n";
+  EXPECT_GT(mean_age, 2.5);
+  EXPECT_EQ(mean_age, meanAge(frame_to_frame));
+  EXPECT_GT(mean_age_preferring, mean_age + 0.5);
   // More accurate than frame-to-frame on the drive's end.
   const double error_f2f = finalPositionError(frame_to_frame);
   const double error_window = finalPositionError(windowed);
-  std::cout << "final position error: frame-to-frame " << error_f2f << " m, window 5 " << error_window << " m\n";
+  std::cout << "final position error: frame-to-frame " << error_f2f << " m, window " << error_window << " m\n";
   EXPECT_LT(error_window, error_f2f);
 }
 
 TEST(SlidingWindowPipeline, AWindowThatCannotBeSolvedKeepsTheFrameToFrameEstimate)
 {
   WindowParams window;
+  window.window_size = 1;
   const std::vector<FrameResult> frame_to_frame = runWith(window);
   window.window_size = 5;
   window.prefer_tracked = false;  // the frame-to-frame bucketing, so that the poses can be compared

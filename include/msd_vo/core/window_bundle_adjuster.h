@@ -20,20 +20,20 @@ struct WindowParams
   /// Keyframes in the window [count]: 1 turns the window off (the frame-to-frame pipeline as it
   /// always was, bit for bit); N > 1 refines the last N keyframes and the points they see after
   /// every new keyframe. The keyframes are the reference frames (odometry/reference_min_flow_px).
-  int window_size = 1;
+  int window_size = 8;
   /// Refine each new observation of a track against the track's patch where it was born (one scene
   /// point per track); otherwise the positions of each frame pair's own refinement are used, whose
   /// current left position is the integer corner.
   bool anchor_tracks = true;
   /// Bucketing keeps the already tracked matches of a block first (the longest tracks first), the
   /// most similar ones after them, so that tracks grow longer.
-  bool prefer_tracked = true;
-  std::string loss = "huber";     ///< robust loss of the reprojection error: huber, cauchy or none
+  bool prefer_tracked = false;
+  std::string loss = "cauchy";     ///< robust loss of the reprojection error: huber, cauchy or none
   double loss_scale_px = 1.0;     ///< scale of the robust loss [px]
   int max_iterations = 10;        ///< Levenberg-Marquardt iterations per refinement [count]
   /// Converged when an iteration changes the cost by less than this fraction [-]; not converged
   /// within max_iterations is a fallback.
-  double function_tolerance = 1e-4;
+  double function_tolerance = 1e-3;
   /// Linear solver of each step: dense_schur or sparse_schur (both eliminate the points first).
   std::string linear_solver = "dense_schur";
   /// Fewer points seen by two keyframes or more, or fewer observations of the newest keyframe, than
