@@ -128,7 +128,7 @@ odometry:
 
 window:
   # keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)
-  window_size: 8
+  window_size: 1
   # refine each observation of a track against its patch where it was born
   anchor_tracks: true
   # bucketing keeps already tracked matches first (the longest tracks first)

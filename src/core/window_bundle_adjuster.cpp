@@ -182,17 +182,32 @@ bool motionCovariance(const WindowProblem& problem, const std::vector<int>& seen
 
 }  // namespace
 
-WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const WindowProblem& problem) const
+WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const WindowProblem& input) const
 {
   WindowSolution solution;
-  solution.poses = problem.poses;
-  solution.points = problem.points;
-  const int keyframes = static_cast<int>(problem.poses.size());
-  const int points = static_cast<int>(problem.points.size());
+  solution.poses = input.poses;
+  solution.points = input.points;
+  const int keyframes = static_cast<int>(input.poses.size());
+  const int points = static_cast<int>(input.points.size());
   if (keyframes < 2)
     return failed(solution, WindowStatus::TooFewPoints, "fewer than two keyframes in the window");
-  if (!finiteProblem(problem))
+  if (!finiteProblem(input))
     return failed(solution, WindowStatus::NotFinite, "a pose, point or observation of the window is not finite");
+  // Solved in the oldest keyframe's frame: the solver stops at a tolerance, so its result would
+  // otherwise depend on where the world frame is (setPose() must move the trajectory rigidly), and
+  // coordinates stay small.
+  const Eigen::Isometry3d origin = input.poses[0];
+  const Eigen::Isometry3d to_local = origin.inverse();
+  WindowProblem local;
+  local.observations = input.observations;
+  local.poses.reserve(keyframes);
+  for (const Eigen::Isometry3d& pose : input.poses)
+    local.poses.push_back(to_local * pose);
+  local.poses[0] = Eigen::Isometry3d::Identity();
+  local.points.reserve(points);
+  for (const Eigen::Vector3d& point : input.points)
+    local.points.push_back(to_local * point);
+  const WindowProblem& problem = local;
 
   // Every point needs two observations, the newest keyframe enough of them.
   std::vector<int> seen(points, 0);
@@ -242,6 +257,9 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     ba.AddResidualBlock(cost, loss.get(), &corrections[6 * o.keyframe], &coordinates[3 * o.point]);
     ++residual_blocks;
   }
+  // The oldest keyframe holds the gauge: without an observation of its own it cannot.
+  if (!ba.HasParameterBlock(&corrections[0]))
+    return failed(solution, WindowStatus::TooFewPoints, "the oldest keyframe of the window sees none of its points");
   ba.SetParameterBlockConstant(&corrections[0]);
 
   ceres::Solver::Options options;
@@ -304,10 +322,11 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     }
   }
 
-  for (int f = 0; f < keyframes; ++f)
-    solution.poses[f] = applyRightCorrection(problem.poses[f], &corrections[6 * f]);
+  // Back to the world frame; the fixed oldest keyframe keeps its pose exactly.
+  for (int f = 1; f < keyframes; ++f)
+    solution.poses[f] = origin * applyRightCorrection(problem.poses[f], &corrections[6 * f]);
   for (int i = 0; i < points; ++i)
-    solution.points[i] = Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
+    solution.points[i] = origin * Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
   solution.status = WindowStatus::Refined;
   return solution;
 }

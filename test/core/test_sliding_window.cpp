@@ -184,6 +184,32 @@ TEST(WindowBundleAdjuster, RecoversKnownPosesAndKeepsTheOldestFixed)
   EXPECT_GT(solution.initial_rms_px, 1.0);
 }
 
+TEST(WindowBundleAdjuster, SolutionDoesNotDependOnTheWorldFrame)
+{
+  // The same window, once moved far away and turned: the same refined poses, moved the same way.
+  const KnownWindow scene(150, 0.3);
+  WindowParams params = windowParams();
+  params.function_tolerance = 1e-3;  // the solver stops early: still the same result
+  const Eigen::Isometry3d shift = poseOf(120.0, -4.0, 300.0, 0.3, 1.2, -0.4);
+  WindowProblem moved = scene.perturbed;
+  for (auto& pose : moved.poses)
+    pose = shift * pose;
+  for (auto& point : moved.points)
+    point = shift * point;
+  const WindowSolution a = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+  const WindowSolution b = WindowBundleAdjuster(params).solve(scene.camera, moved);
+  ASSERT_EQ(a.status, WindowStatus::Refined) << a.reason;
+  ASSERT_EQ(b.status, WindowStatus::Refined) << b.reason;
+  EXPECT_EQ(a.iterations, b.iterations);
+  for (int f = 0; f < 5; ++f)
+  {
+    const Eigen::Isometry3d expected = shift * a.poses[f];
+    EXPECT_LT((b.poses[f].translation() - expected.translation()).norm(), 1e-9) << f;
+    EXPECT_LT(Eigen::AngleAxisd(b.poses[f].linear().transpose() * expected.linear()).angle(), 1e-10) << f;
+  }
+  EXPECT_LT((b.motion_covariance - a.motion_covariance).norm(), 1e-9 * a.motion_covariance.norm());
+}
+
 TEST(WindowBundleAdjuster, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
 {
   // 0.5 px noise on every coordinate: over 40 noise draws, the mean NEES of the newest motion
@@ -319,12 +345,12 @@ double finalPositionError(const std::vector<FrameResult>& results)
 
 TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
 {
-  // window_size 1 against the default window.
+  // window_size 1 against a window of 8 keyframes.
   WindowParams window;
   window.window_size = 1;
   const std::vector<FrameResult> frame_to_frame = runWith(window);
-  window = WindowParams();  // the defaults
-  ASSERT_GT(window.window_size, 1);
+  window = WindowParams();
+  window.window_size = 8;  // the best measured (README, Sliding window)
   const std::vector<FrameResult> windowed = runWith(window);
   int refined = 0;
   int keyframes = 0;
@@ -398,6 +424,40 @@ TEST(SlidingWindowPipeline, AWindowThatCannotBeSolvedKeepsTheFrameToFrameEstimat
       EXPECT_TRUE(results[i].motion_covariance == frame_to_frame[i].motion_covariance) << i;
     }
   }
+}
+
+TEST(SlidingWindowPipeline, SetPoseMovesTheWindowWithThePose)
+{
+  // A window of 8; halfway the pose is moved by a rigid transform: every later pose is the
+  // undisturbed run's moved by the same transform (the window's keyframes and points move too).
+  StereoOdometryParams params;
+  params.window.window_size = 8;
+  StereoOdometry plain(drive().options.camera, params);
+  StereoOdometry moved(drive().options.camera, params);
+  std::vector<FrameResult> plain_results;
+  std::vector<FrameResult> moved_results;
+  const int half = drive().options.frames / 2;
+  drive().feed(plain, 0, drive().options.frames, &plain_results);
+  drive().feed(moved, 0, half, &moved_results);
+  const Eigen::Isometry3d shift = poseOf(3.0, -1.0, 20.0, 0.1, 0.5, -0.2);
+  moved.setPose(shift * moved.pose());
+  drive().feed(moved, half, drive().options.frames, &moved_results);
+  // Not to rounding: the frame-to-frame estimates differ by ~1e-12 after setPose, and the window,
+  // solved to a tolerance, amplifies that by about 3x a frame (measured: 1e-8 rad at 8 frames after
+  // the move, 3e-6 rad at 14, 6.5e-4 rad at most). Bounds: 1 mm, 2e-3 rad over the 20 frames after
+  // it. A known weakness of the window (README, Sliding window).
+  double worst_m = 0.0;
+  double worst_rad = 0.0;
+  for (int i = half; i < drive().options.frames; ++i)
+  {
+    const Eigen::Isometry3d expected = shift * plain_results[i].pose;
+    worst_m = std::max(worst_m, (moved_results[i].pose.translation() - expected.translation()).norm());
+    worst_rad = std::max(worst_rad, Eigen::AngleAxisd(moved_results[i].pose.linear().transpose() * expected.linear()).angle());
+    EXPECT_EQ(moved_results[i].window_status, plain_results[i].window_status) << i;
+  }
+  std::cout << "after setPose: largest difference " << worst_m << " m, " << worst_rad << " rad\n";
+  EXPECT_LT(worst_m, 1e-3);
+  EXPECT_LT(worst_rad, 2e-3);
 }
 
 }  // namespace

@@ -20,7 +20,7 @@ struct WindowParams
   /// Keyframes in the window [count]: 1 turns the window off (the frame-to-frame pipeline as it
   /// always was, bit for bit); N > 1 refines the last N keyframes and the points they see after
   /// every new keyframe. The keyframes are the reference frames (odometry/reference_min_flow_px).
-  int window_size = 8;
+  int window_size = 1;
   /// Refine each new observation of a track against the track's patch where it was born (one scene
   /// point per track); otherwise the positions of each frame pair's own refinement are used, whose
   /// current left position is the integer corner.
