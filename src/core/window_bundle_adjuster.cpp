@@ -193,21 +193,11 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     return failed(solution, WindowStatus::TooFewPoints, "fewer than two keyframes in the window");
   if (!finiteProblem(input))
     return failed(solution, WindowStatus::NotFinite, "a pose, point or observation of the window is not finite");
-  // Solved in the oldest keyframe's frame: the solver stops at a tolerance, so its result would
-  // otherwise depend on where the world frame is (setPose() must move the trajectory rigidly), and
-  // coordinates stay small.
-  const Eigen::Isometry3d origin = input.poses[0];
-  const Eigen::Isometry3d to_local = origin.inverse();
-  WindowProblem local;
-  local.observations = input.observations;
-  local.poses.reserve(keyframes);
-  for (const Eigen::Isometry3d& pose : input.poses)
-    local.poses.push_back(to_local * pose);
-  local.poses[0] = Eigen::Isometry3d::Identity();
-  local.points.reserve(points);
-  for (const Eigen::Vector3d& point : input.points)
-    local.points.push_back(to_local * point);
-  const WindowProblem& problem = local;
+  // Solved in world coordinates. Solving in the oldest keyframe's frame (the same problem, and
+  // setPose() would then move the result exactly rigidly) made the solver stop converging on
+  // kitti_raw_0001 from frame 37, on kitti_odom06_0050 and on the synthetic street (README,
+  // Sliding window); not understood yet.
+  const WindowProblem& problem = input;
 
   // Every point needs two observations, the newest keyframe enough of them.
   std::vector<int> seen(points, 0);
@@ -322,11 +312,11 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     }
   }
 
-  // Back to the world frame; the fixed oldest keyframe keeps its pose exactly.
+  // The fixed oldest keyframe keeps its pose exactly.
   for (int f = 1; f < keyframes; ++f)
-    solution.poses[f] = origin * applyRightCorrection(problem.poses[f], &corrections[6 * f]);
+    solution.poses[f] = applyRightCorrection(problem.poses[f], &corrections[6 * f]);
   for (int i = 0; i < points; ++i)
-    solution.points[i] = origin * Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
+    solution.points[i] = Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
   solution.status = WindowStatus::Refined;
   return solution;
 }
