@@ -220,6 +220,25 @@ install(TARGETS msd_vo_ros msd_vo_nodelet
 install(TARGETS stereo_odometry_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelets.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
+# rectify:=true loads image_proc/rectify. Debian 11's image_proc (1.15.2) declares its nodelets in
+# "lib/libimage_proc", but installs the library in /usr/lib/<triplet>, where pluginlib does not
+# look for that name, so the nodelet cannot load. pluginlib also tries <prefix>/lib/libimage_proc.so
+# for every CMAKE_PREFIX_PATH entry: a link in this workspace's devel lib folder (on that path
+# once devel/setup.bash is sourced) lets it find the library. Other releases name the path right.
+set(MSD_VO_IMAGE_PROC_PLUGINS /usr/share/image_proc/nodelet_plugins.xml)
+set(MSD_VO_IMAGE_PROC_LIBRARY /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libimage_proc.so)
+if(EXISTS ${MSD_VO_IMAGE_PROC_PLUGINS} AND EXISTS ${MSD_VO_IMAGE_PROC_LIBRARY})
+  file(READ ${MSD_VO_IMAGE_PROC_PLUGINS} MSD_VO_IMAGE_PROC_XML)
+  if(MSD_VO_IMAGE_PROC_XML MATCHES "library path=\"lib/libimage_proc\""
+     AND NOT EXISTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/ros/libimage_proc.so)
+    file(MAKE_DIRECTORY ${CATKIN_DEVEL_PREFIX}/lib)
+    execute_process(COMMAND ${CMAKE_COMMAND} -E create_symlink ${MSD_VO_IMAGE_PROC_LIBRARY}
+                            ${CATKIN_DEVEL_PREFIX}/lib/libimage_proc.so)
+    message(STATUS "msd_vo: image_proc's nodelets are declared in lib/libimage_proc (Debian 11): "
+                   "linked ${CATKIN_DEVEL_PREFIX}/lib/libimage_proc.so for pluginlib")
+  endif()
+endif()
+
 if(CATKIN_ENABLE_TESTING)
   # conversions without a ROS master
   catkin_add_gtest(test_ros_conversions test/ros/test_conversions.cpp)
