@@ -134,6 +134,8 @@ target_sources(msd_vo_core PRIVATE
   src/core/subpixel_refinement.cpp
   src/core/stereo_odometry.cpp
   src/core/parameters.cpp)
+# the gyro integrator and bias estimate of the IMU-aided motion prediction (issue 13)
+target_sources(msd_vo_core PRIVATE src/core/gyro_prediction.cpp)
 # <<< core: matching + pipeline
 
 # ---------------------------------------------------------------------------
@@ -362,6 +364,9 @@ if(CATKIN_ENABLE_TESTING)
   # the pipeline on synthetic frames rendered in memory (dataset layer), scored with the KITTI metric
   catkin_add_gtest(test_stereo_odometry test/core/test_stereo_odometry.cpp)
   target_link_libraries(test_stereo_odometry msd_vo_core msd_vo_dataset msd_vo_eval)
+  # the gyro integrator, its bias estimate and bad gyro samples (no images)
+  catkin_add_gtest(test_gyro_prediction test/core/test_gyro_prediction.cpp)
+  target_link_libraries(test_gyro_prediction msd_vo_core)
   # the shipped config/msd_vo.yaml must equal the built-in defaults
   catkin_add_gtest(test_yaml_config test/dataset/test_yaml_config.cpp)
   target_link_libraries(test_yaml_config msd_vo_dataset)

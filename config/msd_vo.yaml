@@ -3,7 +3,8 @@
 # and the ROS node (launch/stereo_odometry.launch loads it into the node's private namespace).
 # The values below are the built-in defaults (a test checks that they stay equal; regenerate
 # with `kitti_odometry --print-config`); copy the file to tune. Sections follow the pipeline:
-# detector -> descriptor -> matcher -> bucketing -> refinement -> estimator -> odometry.
+# detector -> descriptor -> matcher -> bucketing -> refinement -> estimator -> odometry, then imu
+# (the gyro-aided motion prediction, off by default).
 # Units are in brackets.
 
 detector:
@@ -125,3 +126,21 @@ odometry:
   disparity_offset_std_px: 0.1
   # bound on the accumulated information of the learnt disparity offset [1/px^2]
   disparity_offset_max_information: 3000.0
+
+imu:
+  # rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only
+  enabled: false
+  # camera time = IMU stamp + time_offset [s]
+  time_offset: 0.0
+  # longest stretch without a gyro sample that is bridged; longer: constant velocity instead [s]
+  max_gap: 0.1
+  # gyro samples beyond this on an axis are rejected (sensor range) [rad/s]
+  max_rate: 35.0
+  # weight of one frame in the running gyro bias estimate (0: no bias estimate)
+  bias_adaptation: 0.05
+  # frames with fewer inliers do not update the gyro bias
+  bias_min_inliers: 40
+  # frames whose gyro and visual rotation differ by more do not update the gyro bias [rad]
+  bias_max_residual: 0.02
+  # bound of the gyro bias estimate on each axis [rad/s]
+  max_bias: 0.2

@@ -90,6 +90,20 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "uncertainty (1 sigma) of the initial disparity offset [px]");
   v.visit("odometry/disparity_offset_max_information", o.disparity_offset_max_information,
           "bound on the accumulated information of the learnt disparity offset [1/px^2]");
+
+  ImuParams& i = p.imu;
+  v.visit("imu/enabled", i.enabled,
+          "rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only");
+  v.visit("imu/time_offset", i.time_offset, "camera time = IMU stamp + time_offset [s]");
+  v.visit("imu/max_gap", i.max_gap,
+          "longest stretch without a gyro sample that is bridged; longer: constant velocity instead [s]");
+  v.visit("imu/max_rate", i.max_rate, "gyro samples beyond this on an axis are rejected (sensor range) [rad/s]");
+  v.visit("imu/bias_adaptation", i.bias_adaptation,
+          "weight of one frame in the running gyro bias estimate (0: no bias estimate)");
+  v.visit("imu/bias_min_inliers", i.bias_min_inliers, "frames with fewer inliers do not update the gyro bias");
+  v.visit("imu/bias_max_residual", i.bias_max_residual,
+          "frames whose gyro and visual rotation differ by more do not update the gyro bias [rad]");
+  v.visit("imu/max_bias", i.max_bias, "bound of the gyro bias estimate on each axis [rad/s]");
 }
 
 namespace

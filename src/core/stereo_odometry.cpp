@@ -114,7 +114,7 @@ std::string StereoOdometryParams::validate() const
 {
   for (const std::string& why : { detector.validate(), descriptor.validate(), matcher.validate(),
                                   bucketing.validate(), refinement.validate(), estimator.validate(),
-                                  odometry.validate() })
+                                  odometry.validate(), imu.validate() })
   {
     if (!why.empty())
       return why;
@@ -192,6 +192,7 @@ void StereoOdometry::setParams(const StereoOdometryParams& params)
     worker = std::make_unique<ImageWorker>(params_.detector, params_.descriptor);
   matcher_ = std::make_unique<CircleMatcher>(params_.matcher, params_.descriptor.kdTreeScales());
   estimator_ = std::make_unique<StereoMotionEstimator>(params_.estimator);
+  gyro_.setParams(params_.imu);  // keeps the samples that came so far
   restartTracking();
 }
 
@@ -212,6 +213,10 @@ void StereoOdometry::restartTracking()
   has_reference_ = false;
   has_last_frame_ = false;
   has_velocity_ = false;
+  last_frame_visual_ = false;
+  // Like the disparity offset, the gyro bias is learnt again (the samples stay: they are the IMU's
+  // stream, which goes on).
+  gyro_.resetBias();
   // The learnt disparity offset starts again from its prior too: a restarted run (a looping
   // bag, ~reset_pose) must give the same trajectory as a fresh one.
   disparity_offset_ = params_.odometry.disparity_offset_px;
@@ -289,6 +294,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   result.pose_covariance = pose_covariance_;
   result.motion_covariance = Covariance6d::Identity() * params_.odometry.failure_variance;
 
+  result.gyro_bias = gyro_.bias();
   result.reason = checkInput(left, right, stamp);
   if (!result.reason.empty())
   {
@@ -306,6 +312,9 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
     result.pose = pose_;
     result.pose_covariance = pose_covariance_;
   }
+  predictMotion(stamp);
+  result.prediction = prediction_;
+  result.prediction_reason = prediction_reason_;
   left.copyTo(current_->image[0]);
   right.copyTo(current_->image[1]);
 
@@ -346,7 +355,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   }
 
   Eigen::Isometry3d prior;
-  predictReference(stamp, predicted_, prior);
+  predictReference(predicted_, prior);
   const double window =
       has_velocity_ ? params_.matcher.temporal_window_px : params_.matcher.initial_window_px;
   result.counts.temporal_matches = matcher_->matchCircle(reference_->features[0], reference_->features[1],
@@ -414,7 +423,11 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
 
   const double dt = stamp - last_stamp_;
   const Eigen::Isometry3d motion = orthonormalized(pose_.inverse() * pose);
+  // Only a well-tracked frame after another image-based one tells the gyro its bias.
+  if (params_.imu.enabled && last_frame_visual_ && result.counts.inliers >= params_.imu.bias_min_inliers)
+    gyro_.updateBias(last_stamp_, stamp, Eigen::Quaterniond(motion.linear()));
   finish(result, pose, motion);
+  last_frame_visual_ = true;
   last_motion_ = motion;
   last_motion_dt_ = dt;
   has_velocity_ = true;
@@ -436,10 +449,43 @@ Eigen::Isometry3d StereoOdometry::constantVelocityMotion(double stamp) const
   return scaleMotion(last_motion_, scale);
 }
 
-void StereoOdometry::predictReference(double stamp, std::vector<cv::Point2f>& predicted,
-                                      Eigen::Isometry3d& cur_from_ref_prior) const
+void StereoOdometry::predictMotion(double stamp)
 {
-  const Eigen::Isometry3d world_from_cur = pose_ * constantVelocityMotion(stamp);
+  predicted_motion_ = constantVelocityMotion(stamp);
+  prediction_ = has_velocity_ ? PredictionSource::ConstantVelocity : PredictionSource::None;
+  prediction_reason_.clear();
+  if (!has_last_frame_)
+  {
+    prediction_ = PredictionSource::None;
+    prediction_reason_ = "first frame: no motion to predict";
+    return;
+  }
+  if (!params_.imu.enabled)
+  {
+    prediction_reason_ = "imu/enabled is false";
+    return;
+  }
+  const GyroRotation gyro = gyro_.rotationBetween(last_stamp_, stamp);
+  if (!gyro.valid)
+  {
+    prediction_reason_ = gyro.reason;
+    return;
+  }
+  // The gyro's rotation with the constant-velocity translation (the gyro says nothing about it).
+  predicted_motion_.linear() = gyro.rotation.toRotationMatrix();
+  prediction_ = PredictionSource::Imu;
+  if (gyro_rejected_ > 0)
+  {
+    std::ostringstream note;
+    note << "bridged " << gyro_rejected_ << " rejected gyro sample" << (gyro_rejected_ > 1 ? "s" : "")
+         << " (last: " << gyro_last_rejection_ << ")";
+    prediction_reason_ = note.str();
+  }
+}
+
+void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen::Isometry3d& cur_from_ref_prior) const
+{
+  const Eigen::Isometry3d world_from_cur = pose_ * predicted_motion_;
   cur_from_ref_prior = orthonormalized(world_from_cur.inverse() * reference_->pose);
 
   const std::vector<cv::KeyPoint>& left = reference_->features[0].keypoints;
@@ -449,7 +495,7 @@ void StereoOdometry::predictReference(double stamp, std::vector<cv::Point2f>& pr
   for (std::size_t i = 0; i < reference_->stereo.size(); ++i)
   {
     const cv::Point2f& pl = left[reference_->stereo[i].left].pt;
-    if (!has_velocity_)
+    if (prediction_ == PredictionSource::None)
     {
       predicted[i] = pl;
       continue;
@@ -510,7 +556,7 @@ void StereoOdometry::fail(FrameResult& result, TrackingStatus status, const std:
 {
   result.status = status;
   result.reason = reason;
-  const Eigen::Isometry3d motion = has_last_frame_ ? constantVelocityMotion(result.stamp) : Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d motion = has_last_frame_ ? predicted_motion_ : Eigen::Isometry3d::Identity();
   const Covariance6d lost = Covariance6d::Identity() * params_.odometry.failure_variance;
   result.motion_covariance = lost;
   result.pose_covariance = pose_covariance_ + lost;
@@ -529,6 +575,33 @@ void StereoOdometry::finish(FrameResult& result, const Eigen::Isometry3d& pose, 
   pose_covariance_ = result.pose_covariance;
   last_stamp_ = result.stamp;
   has_last_frame_ = true;
+  last_frame_visual_ = result.status == TrackingStatus::FirstFrame;  // Ok sets it after finish()
+  gyro_.discardBefore(result.stamp);
+  gyro_rejected_ = 0;
+  gyro_last_rejection_.clear();
+  result.gyro_bias = gyro_.bias();
+}
+
+GyroSampleStatus StereoOdometry::addGyroSample(double stamp, const Eigen::Vector3d& rate)
+{
+  if (!params_.imu.enabled)
+  {
+    GyroSampleStatus ignored;
+    ignored.reason = "imu/enabled is false: sample ignored";
+    return ignored;
+  }
+  GyroSampleStatus status = gyro_.addSample(stamp, rate);
+  if (!status.accepted)
+  {
+    ++gyro_rejected_;
+    gyro_last_rejection_ = status.reason;
+  }
+  return status;
+}
+
+void StereoOdometry::setCameraFromImu(const Eigen::Quaterniond& camera_from_imu)
+{
+  gyro_.setCameraFromImu(camera_from_imu);
 }
 
 void StereoOdometry::makeReference(FrameResult& result)

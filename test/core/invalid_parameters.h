@@ -74,6 +74,14 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/disparity_offset_px", { "6", "-6" } },
     { "odometry/disparity_offset_std_px", { "0" } },
     { "odometry/disparity_offset_max_information", { "1" } },  // < 1 / disparity_offset_std_px^2 (100)
+    { "imu/enabled", {} },
+    { "imu/time_offset", { "-1.5", "2" } },
+    { "imu/max_gap", { "0", "-0.1", "1.5" } },
+    { "imu/max_rate", { "0", "-1", "1001" } },
+    { "imu/bias_adaptation", { "-0.1", "1.5" } },
+    { "imu/bias_min_inliers", { "-1", "1000001" } },
+    { "imu/bias_max_residual", { "0", "2" } },
+    { "imu/max_bias", { "0", "1.5" } },
   };
   return table;
 }

@@ -1,6 +1,8 @@
 #ifndef MSD_VO_CORE_FRAME_RESULT_H
 #define MSD_VO_CORE_FRAME_RESULT_H
 
+#include "msd_vo/core/gyro_prediction.h"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -75,6 +77,12 @@ struct FrameResult
 
   bool reference_changed = false;  ///< this frame became the reference frame for the next ones
   double disparity_offset_px = 0.0;  ///< disparity offset of the rectified pair learnt so far [px]
+  /// The motion prediction this frame used (search window, RANSAC start, motion when lost).
+  PredictionSource prediction = PredictionSource::None;
+  /// Why not the IMU (e.g. "imu/enabled is false", "the gyro samples stopped 0.5 s before the
+  /// frame ..."); with the IMU, a note on bridged rejected samples or empty.
+  std::string prediction_reason;
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();  ///< gyro bias estimate, IMU frame [rad/s]
   StageCounts counts;
   StageTimes times;
 

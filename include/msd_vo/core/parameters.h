@@ -14,7 +14,7 @@ namespace msd_vo
  *        parameter loader and the configuration printout all walk.
  *
  * Names are "section/field" with the sections of StereoOdometryParams (detector, descriptor,
- * matcher, bucketing, refinement, estimator, odometry), e.g. "detector/fast_threshold"; the YAML
+ * matcher, bucketing, refinement, estimator, odometry, imu), e.g. "detector/fast_threshold"; the YAML
  * file and the ROS parameter namespace nest them the same way.
  */
 class ParameterVisitor

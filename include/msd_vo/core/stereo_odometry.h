@@ -6,6 +6,7 @@
 #include "msd_vo/core/feature_detector.h"
 #include "msd_vo/core/frame_result.h"
 #include "msd_vo/core/descriptor_extractor.h"
+#include "msd_vo/core/gyro_prediction.h"
 #include "msd_vo/core/msd_descriptor.h"
 #include "msd_vo/core/stereo_camera.h"
 #include "msd_vo/core/stereo_motion_estimator.h"
@@ -59,6 +60,7 @@ struct StereoOdometryParams
   RefinementParams refinement;
   EstimatorParams estimator;
   OdometryParams odometry;
+  ImuParams imu;  ///< gyro-aided motion prediction (off by default)
 
   /// @return empty when every stage is consistent, otherwise the first problem and what to change.
   std::string validate() const;
@@ -76,6 +78,14 @@ struct StereoOdometryParams
  * prediction (the last good motion, scaled to the time step), flagged by the status, with
  * failure_variance on the diagonal of its covariance. The next good frame recovers: it is
  * matched against the last reference frame (or this frame, when it had enough stereo matches).
+ *
+ * Motion prediction (the centre of the temporal search window, the start of RANSAC and Gauss-Newton,
+ * and the motion of a failed frame): constant velocity; with imu/enabled and gyro samples given
+ * through addGyroSample() (and the IMU's rotation through setCameraFromImu()) that cover the frame
+ * interval, the rotation comes from the integrated gyro instead and the translation stays constant
+ * velocity. Whenever the gyro cannot give the rotation (no samples, stopped, a gap longer than
+ * imu/max_gap, ...) the frame falls back to constant velocity; FrameResult::prediction and
+ * prediction_reason say which was used and why not the gyro.
  *
  * Input problems (empty, not 8-bit grey, size mismatch, image too small, non-finite stamp, stamp
  * equal to the last one) give InvalidInput and leave the state untouched. A stamp earlier than the
@@ -109,6 +119,24 @@ public:
   /// @brief Replaces the camera (e.g. new camera_info); resets when it changed.
   void setCamera(const StereoCamera& camera);
 
+  /**
+   * @brief Adds one gyro sample for the motion prediction (ignored, and rejected with the reason,
+   *        while imu/enabled is false). Samples must come in stamp order; see GyroIntegrator for
+   *        what is rejected.
+   * @param stamp IMU clock [s] (camera time = stamp + imu/time_offset)
+   * @param rate angular rate in the IMU frame [rad/s]
+   */
+  GyroSampleStatus addGyroSample(double stamp, const Eigen::Vector3d& rate);
+
+  /// @brief Rotation of the IMU frame into the left camera's optical frame (camera <- IMU).
+  void setCameraFromImu(const Eigen::Quaterniond& camera_from_imu);
+
+  /// @brief The gyro integrator (samples, bias estimate, camera <- IMU rotation).
+  const GyroIntegrator& gyro() const
+  {
+    return gyro_;
+  }
+
   /// @brief Replaces the parameters; keeps the pose, restarts tracking from the next frame.
   /// @throws std::invalid_argument when they are invalid.
   void setParams(const StereoOdometryParams& params);
@@ -140,7 +168,11 @@ private:
   std::string checkInput(const cv::Mat& left, const cv::Mat& right, double stamp) const;
   void extractFeatures(FrameResult& result);
   Eigen::Isometry3d constantVelocityMotion(double stamp) const;
-  void predictReference(double stamp, std::vector<cv::Point2f>& predicted, Eigen::Isometry3d& cur_from_ref_prior) const;
+  /// The motion prediction for a frame at @p stamp: constant velocity, with the gyro's rotation when it has one.
+  void predictMotion(double stamp);
+  /// Where the reference features should appear in this frame, and the reference -> current prior,
+  /// from the prediction of predictMotion().
+  void predictReference(std::vector<cv::Point2f>& predicted, Eigen::Isometry3d& cur_from_ref_prior) const;
   void buildCorrespondences(const std::vector<QuadMatch>& quads);
   void fail(FrameResult& result, TrackingStatus status, const std::string& reason);
   void finish(FrameResult& result, const Eigen::Isometry3d& pose, const Eigen::Isometry3d& motion);
@@ -162,6 +194,14 @@ private:
   bool has_velocity_ = false;
   Eigen::Isometry3d last_motion_ = Eigen::Isometry3d::Identity();  // previous <- last, of the last good frame
   double last_motion_dt_ = 0.0;
+  // The prediction of the frame being processed (set by predictMotion).
+  Eigen::Isometry3d predicted_motion_ = Eigen::Isometry3d::Identity();
+  PredictionSource prediction_ = PredictionSource::None;
+  std::string prediction_reason_;
+  GyroIntegrator gyro_;
+  bool last_frame_visual_ = false;  // the last frame's pose was estimated from images (not coasted)
+  int gyro_rejected_ = 0;           // gyro samples rejected since the last frame
+  std::string gyro_last_rejection_;
   double disparity_offset_ = 0.0;              // learnt shift of the right image's u [px]
   double disparity_offset_information_ = 0.0;  // [1/px^2]
 
