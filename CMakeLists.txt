@@ -83,7 +83,7 @@ generate_dynamic_reconfigure_options(cfg/StereoOdometry.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES msd_vo_core msd_vo_dataset msd_vo_eval msd_vo_ros
+  LIBRARIES msd_vo_core msd_vo_dataset msd_vo_sim msd_vo_eval msd_vo_ros
   CATKIN_DEPENDS roscpp nodelet sensor_msgs nav_msgs geometry_msgs std_msgs std_srvs
     message_runtime dynamic_reconfigure diagnostic_updater
   DEPENDS OpenCV EIGEN3)
@@ -152,6 +152,8 @@ add_library(msd_vo_dataset SHARED
   src/dataset/synthetic_world.cpp
   src/dataset/synthetic_sequence.cpp
 )
+# IMU files (imu.txt, KITTI raw oxts/, Tr_imu_to_cam0) and the synthetic IMU (issue 13)
+target_sources(msd_vo_dataset PRIVATE src/dataset/imu_data.cpp)
 target_include_directories(msd_vo_dataset PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   ${OpenCV_INCLUDE_DIRS})
@@ -163,6 +165,24 @@ install(TARGETS msd_vo_dataset
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # <<< dataset
+
+# >>> sim (library msd_vo_sim)
+# Scenarios of the synthetic world beyond the default street (make_synthetic_sequence --scenario):
+# motions defined at every time, so that the synthetic IMU is their derivative. On top of the
+# dataset layer (its SyntheticTrajectory, SyntheticWorld and writer).
+add_library(msd_vo_sim SHARED
+  src/sim/planned_motion.cpp
+  src/sim/scenarios.cpp
+)
+target_include_directories(msd_vo_sim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(msd_vo_sim PUBLIC msd_vo_dataset)
+target_link_options(msd_vo_sim PRIVATE -Wl,--no-undefined)
+install(TARGETS msd_vo_sim
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# <<< sim
 
 # >>> eval (library msd_vo_eval)
 # Trajectory metrics (KITTI devkit, ATE, RPE), the top-view plot and reports. Eigen and OpenCV
@@ -243,7 +263,7 @@ endif()
 # ---------------------------------------------------------------------------
 # >>> programs: make_synthetic_sequence
 add_executable(make_synthetic_sequence tools/make_synthetic_sequence.cpp)
-target_link_libraries(make_synthetic_sequence msd_vo_dataset Boost::program_options)
+target_link_libraries(make_synthetic_sequence msd_vo_dataset msd_vo_sim Boost::program_options)
 install(TARGETS make_synthetic_sequence
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # <<< programs: make_synthetic_sequence
@@ -367,6 +387,9 @@ if(CATKIN_ENABLE_TESTING)
   # the gyro integrator, its bias estimate and bad gyro samples (no images)
   catkin_add_gtest(test_gyro_prediction test/core/test_gyro_prediction.cpp)
   target_link_libraries(test_gyro_prediction msd_vo_core)
+  # the synthetic IMU, the scenarios' continuous motions, imu.txt and the KITTI oxts/ reader
+  catkin_add_gtest(test_synthetic_imu test/dataset/test_synthetic_imu.cpp)
+  target_link_libraries(test_synthetic_imu msd_vo_dataset msd_vo_sim)
   # the shipped config/msd_vo.yaml must equal the built-in defaults
   catkin_add_gtest(test_yaml_config test/dataset/test_yaml_config.cpp)
   target_link_libraries(test_yaml_config msd_vo_dataset)

@@ -3,6 +3,7 @@
 
 #include "interruption.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
+#include "msd_vo/sim/scenarios.h"
 
 #include <boost/program_options.hpp>
 
@@ -35,6 +36,34 @@ std::string shortText(double value)
   return text;
 }
 
+/// The scenarios for --help, one a line.
+std::string scenarioList()
+{
+  std::string text;
+  for (const msd_vo::SyntheticScenario& scenario : msd_vo::syntheticScenarios())
+    text += "  " + scenario.name + std::string(scenario.name.size() < 12 ? 12 - scenario.name.size() : 1, ' ') +
+            scenario.description + "\n";
+  return text;
+}
+
+const char* const kImuHelp =
+    "With --imu the folder also gets imu.txt, the rig's IMU at --imu-rate (default 200 Hz),\n"
+    "and calib.txt the line Tr_imu_to_cam0 (3x4 row-major, IMU -> left camera; KITTI raw\n"
+    "convention). The IMU frame is the body frame: x forward, y left, z up, at the left\n"
+    "camera's centre, so Tr_imu_to_cam0 is the rotation camera x = -y, y = -z, z = x. The\n"
+    "rates and specific forces are the derivatives of the continuous trajectory (not of the\n"
+    "frames), plus the noise of a MEMS IMU: white noise (--gyro-noise 0.005 rad/s/sqrt(Hz),\n"
+    "--accel-noise 0.05 m/s^2/sqrt(Hz); per sample: density * sqrt(rate)), a turn-on bias\n"
+    "(each axis normal with sigma --gyro-bias 0.005 rad/s, --accel-bias 0.05 m/s^2) and a\n"
+    "bias random walk (--gyro-bias-walk 4e-5 rad/s^2/sqrt(Hz), --accel-bias-walk 1e-3\n"
+    "m/s^3/sqrt(Hz)), seeded by --seed. imu.txt:\n"
+    "  # comment lines (the header names the columns and the frame)\n"
+    "  t wx wy wz ax ay az     one sample a line, from t = 0 to the last frame's time:\n"
+    "                          t [s] on the clock of times.txt (minus --imu-time-offset),\n"
+    "                          angular rate [rad/s], specific force [m/s^2] (at rest:\n"
+    "                          +9.81 on z), both in the IMU frame\n"
+    "kitti_odometry SEQ --set imu/enabled=true reads it; kitti_to_bag turns it into /imu/data.\n";
+
 void printUsage(std::ostream& out, const po::options_description& options)
 {
   out << "Usage: make_synthetic_sequence OUTPUT_DIR [options]\n\n"
@@ -44,6 +73,9 @@ void printUsage(std::ostream& out, const po::options_description& options)
          "of frame i in the frame of camera 0). Same options, same files, byte for byte.\n"
          "A smaller or larger image is a centred crop of the default camera unless\n"
          "--cx/--cy are given.\n\n"
+         "Scenarios (--scenario NAME, default street):\n"
+      << scenarioList() << "\n"
+      << kImuHelp << "\n"
       << options
       << "\nExit status: 0 done, 1 error (message on stderr), 2 bad arguments, 130 / 143 interrupted by\n"
          "SIGINT / SIGTERM (OUTPUT_DIR then has no calib.txt and times.txt: not a readable sequence).\n";
@@ -59,6 +91,8 @@ static int run(int argc, char** argv)
   double noise = options.photometric.noise_sigma;
   double blur = options.photometric.blur_sigma;
   double gain = options.photometric.gain_variation;
+  std::string scenario = "street";
+  msd_vo::SyntheticImuParams& imu = options.imu;
   po::options_description visible("Options");
   // clang-format off
   visible.add_options()
@@ -87,6 +121,29 @@ static int run(int argc, char** argv)
     ("no-photometric", "ideal images: no noise, blur or gain changes")
     ("threads", po::value<int>(&options.render.threads)->default_value(options.render.threads),
      "render threads, 0: one per core (the images do not depend on it)")
+    ("scenario", po::value<std::string>(&scenario)->default_value(scenario),
+     "how the rig moves (see the list above)")
+    ("imu", "also write imu.txt and Tr_imu_to_cam0 (see above)")
+    ("imu-rate", po::value<double>(&imu.rate)->default_value(imu.rate, shortText(imu.rate)), "IMU sample rate [Hz]")
+    ("gyro-noise", po::value<double>(&imu.gyro_noise_density)
+         ->default_value(imu.gyro_noise_density, shortText(imu.gyro_noise_density)),
+     "gyro white noise density [rad/s/sqrt(Hz)]")
+    ("gyro-bias", po::value<double>(&imu.gyro_bias_sigma)->default_value(imu.gyro_bias_sigma, shortText(imu.gyro_bias_sigma)),
+     "sigma of the gyro turn-on bias per axis [rad/s]")
+    ("gyro-bias-walk", po::value<double>(&imu.gyro_bias_random_walk)
+         ->default_value(imu.gyro_bias_random_walk, shortText(imu.gyro_bias_random_walk)),
+     "gyro bias random walk [rad/s^2/sqrt(Hz)]")
+    ("accel-noise", po::value<double>(&imu.accel_noise_density)
+         ->default_value(imu.accel_noise_density, shortText(imu.accel_noise_density)),
+     "accelerometer white noise density [m/s^2/sqrt(Hz)]")
+    ("accel-bias", po::value<double>(&imu.accel_bias_sigma)
+         ->default_value(imu.accel_bias_sigma, shortText(imu.accel_bias_sigma)),
+     "sigma of the accelerometer turn-on bias per axis [m/s^2]")
+    ("accel-bias-walk", po::value<double>(&imu.accel_bias_random_walk)
+         ->default_value(imu.accel_bias_random_walk, shortText(imu.accel_bias_random_walk)),
+     "accelerometer bias random walk [m/s^3/sqrt(Hz)]")
+    ("imu-time-offset", po::value<double>(&imu.time_offset)->default_value(imu.time_offset, shortText(imu.time_offset)),
+     "IMU clock: stamps in imu.txt are the true time minus this [s] (give it to imu/time_offset)")
     ("force", "overwrite OUTPUT_DIR when it is not empty")
     ("quiet,q", "print neither progress nor the summary");
   // clang-format on
@@ -125,6 +182,21 @@ static int run(int argc, char** argv)
   options.photometric.noise_sigma = noise;
   options.photometric.blur_sigma = blur;
   options.photometric.gain_variation = gain;
+  options.imu.enabled = vm.count("imu") > 0;
+  if (!msd_vo::findSyntheticScenario(scenario))
+  {
+    std::cerr << "error: unknown --scenario '" << scenario << "'; the scenarios are:\n"
+              << scenarioList() << "(see make_synthetic_sequence --help)\n";
+    return 2;
+  }
+  if (!options.imu.enabled && (!vm["imu-rate"].defaulted() || !vm["gyro-noise"].defaulted() ||
+                               !vm["gyro-bias"].defaulted() || !vm["gyro-bias-walk"].defaulted() ||
+                               !vm["accel-noise"].defaulted() || !vm["accel-bias"].defaulted() ||
+                               !vm["accel-bias-walk"].defaulted() || !vm["imu-time-offset"].defaulted()))
+  {
+    std::cerr << "error: the IMU options need --imu\n(see make_synthetic_sequence --help)\n";
+    return 2;
+  }
   const std::string why = options.validate();
   if (!why.empty())
   {
@@ -164,8 +236,12 @@ static int run(int argc, char** argv)
       }
       std::fflush(stderr);
     };
+    // The default street goes the way it always went; other scenarios bring their own trajectory.
     const msd_vo::SyntheticSequenceSummary summary =
-        msd_vo::writeSyntheticSequence(output, options, vm.count("force") > 0, progress);
+        scenario == "street"
+            ? msd_vo::writeSyntheticSequence(output, options, vm.count("force") > 0, progress)
+            : msd_vo::writeSyntheticSequence(output, options, msd_vo::makeScenarioTrajectory(scenario, options),
+                                             vm.count("force") > 0, progress);
     if (!quiet)
     {
       const msd_vo::StereoCamera& c = options.camera;
@@ -178,6 +254,17 @@ static int run(int argc, char** argv)
                   summary.path_length, summary.duration, options.rate,
                   summary.duration > 0.0 ? summary.path_length / summary.duration : 0.0, summary.stationary_frames);
       std::printf("  scene        %zu boxes and cylinders, seed %u\n", summary.primitives, options.seed);
+      if (scenario != "street")
+      {
+        std::printf("  scenario     %s\n", scenario.c_str());
+      }
+      if (options.imu.enabled)
+      {
+        std::printf("  imu          imu.txt at %.4g Hz: gyro noise %g rad/s/sqrt(Hz), bias %g rad/s (walk %g), accel noise "
+                    "%g m/s^2/sqrt(Hz), bias %g m/s^2 (walk %g); Tr_imu_to_cam0 in calib.txt\n",
+                    imu.rate, imu.gyro_noise_density, imu.gyro_bias_sigma, imu.gyro_bias_random_walk,
+                    imu.accel_noise_density, imu.accel_bias_sigma, imu.accel_bias_random_walk);
+      }
       if (options.photometric.enabled)
       {
         std::printf("  photometric  noise %.2f grey levels, blur %.2f px, gain +-%.1f %%\n", noise, blur, 100.0 * gain);

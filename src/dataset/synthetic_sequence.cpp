@@ -14,6 +14,7 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -150,6 +151,127 @@ struct Wobble
   }
 };
 
+/// The street drive's shape: pose of the body (x forward, y left, z up, at the left camera) as a
+/// function of the arc length driven. The frames and the continuous motion (StreetMotion) share it.
+struct StreetShape
+{
+  PathModel path;
+  TrajectoryParams params;
+  Wobble weave;
+  Wobble pitch;
+  Wobble roll;
+  Wobble bounce;
+
+  double lateral(double at) const
+  {
+    const double taper = smoothstep((path.distanceToTurn(at) - 20.0) / 25.0);
+    return params.weave_amplitude * weave(at) * taper;
+  }
+
+  /// Driving line + weaving, heading, pitch, roll and bounce at arc length @p at.
+  void bodyAt(double at, Eigen::Matrix3d& body, Eigen::Vector3d& position) const
+  {
+    const double degree = kPi / 180.0;
+    Eigen::Vector2d base;
+    double heading = 0.0;
+    path.at(at, base, heading);
+    const double offset = lateral(at);
+    const double slope = (lateral(at + 0.25) - lateral(at - 0.25)) / 0.5;
+    const Eigen::Vector2d xy = base + offset * Eigen::Vector2d(-std::sin(heading), std::cos(heading));
+    const double yaw = heading + std::atan(slope);
+    const double pitch_angle = params.pitch_amplitude * degree * pitch(at);
+    const double roll_angle = params.roll_amplitude * degree * roll(at);
+    body = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_angle, Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(roll_angle, Eigen::Vector3d::UnitX()))
+               .toRotationMatrix();
+    position = Eigen::Vector3d(xy.x(), xy.y(), params.camera_height + params.bounce_amplitude * bounce(at));
+  }
+};
+
+/**
+ * The street drive at any time: the arc length s(t) is the cubic Hermite interpolant of the speed
+ * integration's steps (their arc lengths at the knots, knot speeds the harmonic mean of the steps'
+ * speeds on either side, so s never runs backwards and stands exactly still when stopped); the
+ * pose is StreetShape at s(t). Rates and accelerations follow by the chain rule, with the shape's
+ * derivatives in s taken by central differences over 1 mm of arc.
+ */
+class StreetMotion : public SyntheticMotion
+{
+public:
+  StreetMotion(StreetShape shape, std::vector<double> knot_arc, const std::vector<double>& step_speed, double dt)
+    : shape_(std::move(shape)), arc_(std::move(knot_arc)), speed_(arc_.size(), 0.0), dt_(dt)
+  {
+    const std::size_t n = step_speed.size();
+    for (std::size_t k = 0; k < arc_.size(); ++k)
+    {
+      const double before = k > 0 ? step_speed[k - 1] : (n > 0 ? step_speed[0] : 0.0);
+      const double after = k < n ? step_speed[k] : before;
+      speed_[k] = (before > 0.0 && after > 0.0) ? 2.0 * before * after / (before + after) : 0.0;
+    }
+  }
+
+  MotionState stateAt(double t) const override
+  {
+    double s = 0.0, ds = 0.0, dds = 0.0;
+    arcAt(t, s, ds, dds);
+    Eigen::Matrix3d rotation;
+    Eigen::Vector3d position;
+    shape_.bodyAt(s, rotation, position);
+    MotionState state;
+    state.T_world_body.linear() = rotation;
+    state.T_world_body.translation() = position;
+    const double h = 1e-3;  // [m] of arc
+    Eigen::Matrix3d r_minus, r_plus;
+    Eigen::Vector3d p_minus, p_plus;
+    shape_.bodyAt(s - h, r_minus, p_minus);
+    shape_.bodyAt(s + h, r_plus, p_plus);
+    const Eigen::AngleAxisd turn(r_minus.transpose() * r_plus);
+    const Eigen::Vector3d omega_per_metre = turn.angle() * turn.axis() / (2.0 * h);  // body frame
+    const Eigen::Vector3d dp = (p_plus - p_minus) / (2.0 * h);
+    const Eigen::Vector3d ddp = (p_plus - 2.0 * position + p_minus) / (h * h);
+    state.angular_velocity = ds * omega_per_metre;
+    state.velocity = ds * dp;
+    state.acceleration = ds * ds * ddp + dds * dp;
+    return state;
+  }
+
+private:
+  /// s(t) and its first two derivatives; before the first and after the last knot the end speed goes on.
+  void arcAt(double t, double& s, double& ds, double& dds) const
+  {
+    const std::size_t last = arc_.size() - 1;
+    if (last == 0 || t <= 0.0)
+    {
+      ds = speed_.front();
+      s = arc_.front() + ds * std::min(t, 0.0);
+      dds = 0.0;
+      return;
+    }
+    if (t >= last * dt_)
+    {
+      ds = speed_.back();
+      s = arc_.back() + ds * (t - last * dt_);
+      dds = 0.0;
+      return;
+    }
+    const std::size_t k = std::min(last - 1, static_cast<std::size_t>(t / dt_));
+    const double u = (t - k * dt_) / dt_;
+    const double s0 = arc_[k], s1 = arc_[k + 1];
+    const double m0 = speed_[k] * dt_, m1 = speed_[k + 1] * dt_;
+    const double u2 = u * u, u3 = u2 * u;
+    s = (2.0 * u3 - 3.0 * u2 + 1.0) * s0 + (u3 - 2.0 * u2 + u) * m0 + (-2.0 * u3 + 3.0 * u2) * s1 + (u3 - u2) * m1;
+    ds = ((6.0 * u2 - 6.0 * u) * s0 + (3.0 * u2 - 4.0 * u + 1.0) * m0 + (-6.0 * u2 + 6.0 * u) * s1 +
+          (3.0 * u2 - 2.0 * u) * m1) /
+         dt_;
+    dds = ((12.0 * u - 6.0) * s0 + (6.0 * u - 4.0) * m0 + (-12.0 * u + 6.0) * s1 + (6.0 * u - 2.0) * m1) / (dt_ * dt_);
+  }
+
+  StreetShape shape_;
+  std::vector<double> arc_;    // arc length at each speed-integration knot [m]
+  std::vector<double> speed_;  // Hermite knot speeds [m/s]
+  double dt_;                  // knot spacing [s]
+};
+
 std::string projectionLine(const char* name, const StereoCamera& camera, double tx)
 {
   const double values[12] = { camera.fx, 0.0, camera.cx, tx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
@@ -249,6 +371,10 @@ std::string SyntheticSequenceOptions::validate() const
   else if (render.edge_samples < 1 || render.edge_samples > 8 || render.threads < 0)
   {
     why << "render edge_samples must be in 1..8 and threads >= 0";
+  }
+  else if (imu.enabled && !imu.validate().empty())
+  {
+    why << imu.validate();
   }
   return why.str();
 }
@@ -413,6 +539,8 @@ SyntheticTrajectory makeSyntheticTrajectory(const SyntheticSequenceOptions& opti
   const double hold = (params.stop_frames + 1) / options.rate;
   const double dt = 1.0 / (options.rate * kStepsPerFrame);
   std::vector<double> frame_s(options.frames, 0.0);
+  std::vector<double> knot_arc(1, 0.0);  // the steps, for the continuous motion (StreetMotion)
+  std::vector<double> step_speed;
   double arc = 0.0;
   double speed = params.initial_speed;
   bool stopping = false;
@@ -450,6 +578,8 @@ SyntheticTrajectory makeSyntheticTrajectory(const SyntheticSequenceOptions& opti
       speed += std::clamp(target - speed, -params.deceleration * dt, params.acceleration * dt);
       speed = std::max(0.0, speed);
       arc += speed * dt;
+      knot_arc.push_back(arc);
+      step_speed.push_back(speed);
     }
     frame_s[frame] = arc;
   }
@@ -463,41 +593,27 @@ SyntheticTrajectory makeSyntheticTrajectory(const SyntheticSequenceOptions& opti
   }
   trajectory.streets.resize(keep);
 
-  // Poses: driving line + weaving, heading, pitch, roll and bounce as functions of the arc length.
+  // Poses: driving line + weaving, heading, pitch, roll and bounce as functions of the arc length
+  // (StreetShape; the wobbles are drawn in this order).
   const Wobble weave(random, 60.0, 120.0);
   const Wobble pitch(random, 8.0, 20.0);
   const Wobble roll(random, 10.0, 25.0);
   const Wobble bounce(random, 5.0, 12.0);
-  const auto lateral = [&](double at) {
-    const double taper = smoothstep((path.distanceToTurn(at) - 20.0) / 25.0);
-    return params.weave_amplitude * weave(at) * taper;
-  };
+  const StreetShape shape{ path, params, weave, pitch, roll, bounce };
   // Camera optical axes in the body frame (x forward, y left, z up): x_cam = -y, y_cam = -z, z_cam = x.
-  Eigen::Matrix3d body_to_camera;
-  body_to_camera << 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0;
-  const double degree = kPi / 180.0;
+  const Eigen::Matrix3d body_to_camera = bodyFromCamera();
   for (int frame = 0; frame < options.frames; ++frame)
   {
-    const double at = frame_s[frame];
-    Eigen::Vector2d base;
-    double heading = 0.0;
-    path.at(at, base, heading);
-    const double offset = lateral(at);
-    const double slope = (lateral(at + 0.25) - lateral(at - 0.25)) / 0.5;
-    const Eigen::Vector2d xy = base + offset * Eigen::Vector2d(-std::sin(heading), std::cos(heading));
-    const double yaw = heading + std::atan(slope);
-    const double pitch_angle = params.pitch_amplitude * degree * pitch(at);
-    const double roll_angle = params.roll_amplitude * degree * roll(at);
-    const Eigen::Matrix3d body = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                                  Eigen::AngleAxisd(pitch_angle, Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(roll_angle, Eigen::Vector3d::UnitX()))
-                                     .toRotationMatrix();
+    Eigen::Matrix3d body;
+    Eigen::Vector3d position;
+    shape.bodyAt(frame_s[frame], body, position);
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = body * body_to_camera;
-    pose.translation() = Eigen::Vector3d(xy.x(), xy.y(), params.camera_height + params.bounce_amplitude * bounce(at));
+    pose.translation() = position;
     trajectory.T_world_left.push_back(pose);
     trajectory.times.push_back(frame / options.rate);
   }
+  trajectory.motion = std::make_shared<StreetMotion>(shape, std::move(knot_arc), step_speed, dt);
   for (int frame = 0; frame < options.frames; ++frame)
   {
     const Eigen::Matrix4d& m = trajectory.T_world_left[frame].matrix();
@@ -587,8 +703,27 @@ void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOp
                            imageSeed(options.seed, index, 1U));
 }
 
+Eigen::Isometry3d syntheticCameraFromImu()
+{
+  Eigen::Isometry3d camera_from_imu = Eigen::Isometry3d::Identity();
+  camera_from_imu.linear() = bodyFromCamera().transpose();
+  return camera_from_imu;
+}
+
 SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
                                                 bool force,
+                                                const std::function<void(std::size_t, std::size_t)>& progress)
+{
+  const std::string why = options.validate();
+  if (!why.empty())
+  {
+    throw std::invalid_argument("synthetic sequence options: " + why);
+  }
+  return writeSyntheticSequence(directory, options, makeSyntheticTrajectory(options), force, progress);
+}
+
+SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
+                                                const SyntheticTrajectory& trajectory, bool force,
                                                 const std::function<void(std::size_t, std::size_t)>& progress)
 {
   const auto started = std::chrono::steady_clock::now();
@@ -596,6 +731,10 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
   if (!why.empty())
   {
     throw std::invalid_argument("synthetic sequence options: " + why);
+  }
+  if (options.imu.enabled && !trajectory.motion)
+  {
+    throw std::invalid_argument("synthetic sequence: an IMU needs the trajectory's continuous motion");
   }
   const fs::path root(directory);
   std::error_code error;
@@ -623,7 +762,7 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
   // calib.txt and times.txt are written after the last image. Removing an older sequence's copies
   // first means that a run that fails or is interrupted half-way (--force over an old sequence)
   // leaves a folder KittiSequence rejects, not old text files next to a mix of old and new images.
-  for (const char* name : { "calib.txt", "times.txt", "poses.txt" })
+  for (const char* name : { "calib.txt", "times.txt", "poses.txt", "imu.txt" })
   {
     fs::remove(root / name, error);
     if (error)
@@ -632,7 +771,6 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
     }
   }
 
-  const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
   const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
   const std::size_t count = trajectory.T_world_left.size();
   // Fast zlib level with run-length matching: quicker and smaller than the defaults on noisy images.
@@ -682,6 +820,10 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
     AtomicFile calib((root / "calib.txt").string());
     calib.stream() << projectionLine("P0", options.camera, 0.0)
                    << projectionLine("P1", options.camera, -options.camera.fx * options.camera.baseline);
+    if (options.imu.enabled)
+    {
+      calib.stream() << imuToCameraLine(syntheticCameraFromImu());
+    }
     calib.commit();
   }
   {
@@ -696,6 +838,15 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
     times.commit();
   }
   writePoseFile((root / "poses.txt").string(), trajectory.groundTruth());
+  if (options.imu.enabled)
+  {
+    // Its own seed stream: the images and the drive stay those of the sequence without an IMU.
+    const std::uint32_t imu_seed = imageSeed(options.seed, 0x696d75U, 2U);
+    const double duration = trajectory.times.empty() ? 0.0 : trajectory.times.back();
+    writeImuFile((root / "imu.txt").string(), synthesizeImu(*trajectory.motion, duration, options.imu, imu_seed),
+                 "IMU frame: x forward, y left, z up, at the left camera centre (camera <- IMU rotation: "
+                 "Tr_imu_to_cam0 in calib.txt)");
+  }
 
   if (force)
   {

@@ -2,6 +2,8 @@
 #define MSD_VO_DATASET_SYNTHETIC_SEQUENCE_H
 
 #include "msd_vo/core/stereo_camera.h"
+#include "msd_vo/dataset/imu_data.h"
+#include "msd_vo/dataset/synthetic_motion.h"
 #include "msd_vo/dataset/synthetic_world.h"
 
 #include <Eigen/Geometry>
@@ -10,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,6 +67,7 @@ struct SyntheticSequenceOptions
   TrajectoryParams trajectory;
   TownParams town;
   RenderParams render;
+  SyntheticImuParams imu;  ///< the IMU of the rig (imu.txt); off by default
 
   /// @brief The KITTI odometry sequence 00 camera.
   static StereoCamera kittiCamera();
@@ -83,6 +87,9 @@ struct SyntheticTrajectory
   std::vector<StreetSegment> streets;           ///< street centre lines, input of SyntheticWorld::makeTown
   double path_length = 0.0;                     ///< sum of the camera's moves from frame to frame [m]
   std::size_t stationary_frames = 0;            ///< frames whose pose equals the previous or the next one
+  /// The same drive at every time (the source of the synthetic IMU); its pose at times[i] is
+  /// T_world_left[i] * bodyFromCamera()^T, to rounding.
+  std::shared_ptr<const SyntheticMotion> motion;
 
   /// @brief Poses of the left camera in the frame of camera 0 (KITTI poses.txt convention).
   std::vector<Eigen::Isometry3d> groundTruth() const;
@@ -143,6 +150,19 @@ struct SyntheticSequenceSummary
 SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
                                                 bool force = false,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/**
+ * @brief The same for a trajectory made elsewhere (a scenario of msd_vo/sim/scenarios.h); with
+ *        options.imu.enabled also imu.txt (synthesizeImu of trajectory.motion, written last) and
+ *        the line Tr_imu_to_cam0 in calib.txt (the IMU is the body frame, at the left camera).
+ * @throws std::invalid_argument also when the IMU is enabled and the trajectory has no motion
+ */
+SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, const SyntheticSequenceOptions& options,
+                                                const SyntheticTrajectory& trajectory, bool force,
+                                                const std::function<void(std::size_t, std::size_t)>& progress);
+
+/// @brief The IMU's pose in the left camera frame of the synthetic rigs (a rotation: both at the left camera).
+Eigen::Isometry3d syntheticCameraFromImu();
 
 }  // namespace msd_vo
 
