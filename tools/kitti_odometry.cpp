@@ -5,6 +5,7 @@
 #include "msd_vo/core/parameters.h"
 #include "msd_vo/core/stereo_odometry.h"
 #include "msd_vo/dataset/atomic_file.h"
+#include "msd_vo/dataset/imu_data.h"
 #include "msd_vo/dataset/kitti_sequence.h"
 #include "msd_vo/dataset/pose_file.h"
 #include "msd_vo/dataset/yaml_config.h"
@@ -16,11 +17,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <unistd.h>
 
 namespace po = boost::program_options;
@@ -58,7 +62,30 @@ void writeStatsHeader(std::ostream& csv)
 {
   csv << "frame,stamp,status,reference_changed,corners_left,corners_right,stereo_matches,temporal_matches,"
          "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
-         "read_ms,disparity_offset_px\n";
+         "read_ms,disparity_offset_px,prediction,prediction_reason,gyro_bias_x,gyro_bias_y,gyro_bias_z\n";
+}
+
+/// @p text as one CSV field: no commas or quotes (reasons are prose).
+std::string csvField(std::string text)
+{
+  std::replace(text.begin(), text.end(), ',', ';');
+  std::replace(text.begin(), text.end(), '"', '\'');
+  return text;
+}
+
+/// Where the gyro samples come from: --imu PATH, or with imu/enabled SEQ/imu.txt, else SEQ/oxts/.
+std::string findImuInput(const std::string& given, const std::string& sequence_dir)
+{
+  if (!given.empty())
+    return given;
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const fs::path root(sequence_dir);
+  if (fs::is_regular_file(root / "imu.txt", error))
+    return (root / "imu.txt").string();
+  if (fs::is_directory(root / "oxts", error))
+    return (root / "oxts").string();
+  return "";
 }
 
 void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResult& r, double read_ms)
@@ -70,7 +97,40 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << ',' << c.temporal_matches << ',' << c.circular_matches << ',' << c.bucketed_matches << ',' << c.inliers
       << ',' << std::fixed << std::setprecision(3) << t.detect_ms << ',' << t.describe_ms << ',' << t.match_ms
       << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << ',' << r.disparity_offset_px
-      << std::defaultfloat << '\n';
+      << std::defaultfloat << ',' << toString(r.prediction) << ',' << csvField(r.prediction_reason) << ','
+      << std::setprecision(6) << r.gyro_bias.x() << ',' << r.gyro_bias.y() << ',' << r.gyro_bias.z() << '\n';
+}
+
+/// How far the motion prediction (the centre of the search window, the start of the estimate) was
+/// from the true motion, per source.
+void printPredictionCheck(const std::vector<Eigen::Isometry3d>& truth, const std::vector<Eigen::Isometry3d>& predicted,
+                          const std::vector<msd_vo::PredictionSource>& sources)
+{
+  std::map<std::string, std::vector<double>> rotation;  // [deg]
+  std::map<std::string, std::vector<double>> translation;  // [m]
+  for (std::size_t i = 2; i < predicted.size() && i < truth.size(); ++i)  // from 2: frame 1 knows no velocity
+  {
+    if (sources[i] == msd_vo::PredictionSource::None)
+      continue;
+    const Eigen::Isometry3d error = predicted[i].inverse() * (truth[i - 1].inverse() * truth[i]);
+    rotation[toString(sources[i])].push_back(Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI);
+    translation[toString(sources[i])].push_back(error.translation().norm());
+  }
+  if (rotation.empty())
+    return;
+  std::cout << std::setprecision(3) << "motion prediction vs ground truth (RMS over the frames of each source):";
+  for (const auto& entry : rotation)
+  {
+    const auto rms = [](const std::vector<double>& v) {
+      double sum = 0.0;
+      for (double x : v)
+        sum += x * x;
+      return std::sqrt(sum / v.size());
+    };
+    std::cout << (entry.first == rotation.begin()->first ? " " : "; ") << entry.first << " " << rms(entry.second)
+              << " deg, " << rms(translation[entry.first]) * 1000.0 << " mm (" << entry.second.size() << " frames)";
+  }
+  std::cout << "\n";
 }
 
 /// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
@@ -116,6 +176,7 @@ static int run(int argc, char** argv)
   std::string stats;
   std::vector<std::string> overrides;
   std::size_t max_frames = 0;
+  std::string imu_input;
   po::options_description options(
       "Usage: kitti_odometry SEQUENCE_DIR --output POSES [options]\n\n"
       "Runs msd_vo stereo odometry over a KITTI odometry folder (image_0/, image_1/, calib.txt,\n"
@@ -129,6 +190,10 @@ static int run(int argc, char** argv)
       "override one parameter, e.g. --set matcher/ratio=0.8 (repeatable)")(
       "stats", po::value<std::string>(&stats), "write per-frame counts and stage timings to this CSV file")(
       "frames", po::value<std::size_t>(&max_frames), "process only the first N frames")(
+      "imu", po::value<std::string>(&imu_input),
+      "gyro samples for the motion prediction: an imu.txt (make_synthetic_sequence --help has the format) or a "
+      "KITTI raw oxts/ folder; sets imu/enabled=true (before --set). Without it, imu/enabled=true takes "
+      "SEQUENCE_DIR/imu.txt, else SEQUENCE_DIR/oxts/. The IMU's rotation: Tr_imu_to_cam0 in calib.txt")(
       "print-config", "print the effective parameters as YAML (the format of --config) and exit")("quiet,q", "no progress on stderr");
   po::options_description hidden;
   hidden.add_options()("sequence", po::value<std::string>(&sequence_dir));
@@ -161,6 +226,8 @@ static int run(int argc, char** argv)
   {
     if (!config.empty())
       msd_vo::loadParametersFromYaml(config, params);
+    if (!imu_input.empty())
+      params.imu.enabled = true;
     msd_vo::applyParameterOverrides(overrides, params);
   }
   catch (const std::exception& e)
@@ -187,12 +254,43 @@ static int run(int argc, char** argv)
   }
   const bool progress = !vm.count("quiet");
   const bool interactive = progress && isatty(STDERR_FILENO);
+  if (params.imu.enabled)
+  {
+    imu_input = findImuInput(imu_input, sequence_dir);
+    if (imu_input.empty())
+    {
+      std::cerr << "error: imu/enabled is true but " << sequence_dir
+                << " has neither imu.txt nor oxts/: give the samples with --imu FILE\n(see kitti_odometry --help)\n";
+      return 2;
+    }
+  }
 
   try
   {
     const msd_vo::KittiSequence sequence(sequence_dir);
     const std::size_t frames = max_frames > 0 ? std::min(max_frames, sequence.size()) : sequence.size();
     msd_vo::StereoOdometry odometry(sequence.camera(), params);
+
+    // The gyro: all samples read first, handed to the odometry as the frames come (those up to
+    // imu/max_gap past each frame, as a live IMU would have delivered them by the time the
+    // odometry, waiting that long, processes the frame).
+    std::vector<msd_vo::ImuSample> imu_samples;
+    std::size_t imu_next = 0;
+    std::size_t imu_rejected = 0;
+    std::map<std::string, int> imu_rejections;
+    std::map<std::string, int> predictions;
+    if (params.imu.enabled)
+    {
+      const std::string calib = sequence_dir + "/calib.txt";
+      const std::optional<Eigen::Isometry3d> camera_from_imu = msd_vo::readImuToCamera(calib);
+      if (!camera_from_imu)
+        throw std::runtime_error(calib + " has no line Tr_imu_to_cam0 (the IMU's pose in the left camera frame, "
+                                 "3x4 row-major): the gyro cannot be used without it");
+      odometry.setCameraFromImu(Eigen::Quaterniond(camera_from_imu->linear()));
+      std::error_code error;
+      imu_samples = std::filesystem::is_directory(imu_input, error) ? msd_vo::readKittiOxts(imu_input)
+                                                                     : msd_vo::readImuFile(imu_input);
+    }
 
     std::unique_ptr<msd_vo::AtomicFile> stats_file;
     if (!stats.empty())
@@ -205,6 +303,8 @@ static int run(int argc, char** argv)
     std::vector<Eigen::Isometry3d> motions;
     std::vector<msd_vo::Covariance6d> covariances;
     std::vector<bool> tracked;
+    std::vector<Eigen::Isometry3d> predicted;  // the motion prediction of each frame
+    std::vector<msd_vo::PredictionSource> prediction_sources;
     poses.reserve(frames);
     StageSeries series[] = { { "detect", {} }, { "describe", {} }, { "match", {} },
                              { "estimate", {} }, { "total", {} }, { "read PNGs", {} } };
@@ -219,11 +319,31 @@ static int run(int argc, char** argv)
       sequence.readFrame(i, left, right);
       const double read_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - read_start).count();
+      for (; imu_next < imu_samples.size() &&
+             !(imu_samples[imu_next].stamp + params.imu.time_offset > sequence.timestamp(i) + params.imu.max_gap);
+           ++imu_next)
+      {
+        const msd_vo::GyroSampleStatus added =
+            odometry.addGyroSample(imu_samples[imu_next].stamp, imu_samples[imu_next].gyro);
+        if (!added.accepted)
+        {
+          ++imu_rejected;
+          // The kind of problem, without the numbers, so that a stream of them counts as one kind.
+          ++imu_rejections[added.reason.substr(0, added.reason.find_first_of("0123456789("))];
+        }
+      }
       const msd_vo::FrameResult result = odometry.process(left, right, sequence.timestamp(i));
+      if (params.imu.enabled && i > 0)
+        ++predictions[std::string(toString(result.prediction)) +
+                      (result.prediction == msd_vo::PredictionSource::Imu || result.prediction_reason.empty()
+                           ? ""
+                           : " (" + result.prediction_reason.substr(0, result.prediction_reason.find_first_of("0123456789")) + ")")];
       poses.push_back(result.pose);
       motions.push_back(result.motion);
       covariances.push_back(result.motion_covariance);
       tracked.push_back(result.ok());
+      predicted.push_back(result.predicted_motion);
+      prediction_sources.push_back(result.prediction);
       if (stats_file)
         writeStatsRow(stats_file->stream(), i, result, read_ms);
       if (result.status != msd_vo::TrackingStatus::Ok && result.status != msd_vo::TrackingStatus::FirstFrame)
@@ -267,6 +387,18 @@ static int run(int argc, char** argv)
     for (const auto& entry : not_ok)
       std::cout << (entry.first == not_ok.begin()->first ? " (" : ", ") << entry.first << " " << entry.second;
     std::cout << (not_ok.empty() ? "" : ")") << "\n";
+    if (params.imu.enabled)
+    {
+      std::cout << "gyro: " << imu_next << " samples from " << imu_input << ", " << imu_rejected << " rejected";
+      for (const auto& entry : imu_rejections)
+        std::cout << (entry.first == imu_rejections.begin()->first ? " (" : "; ") << entry.first << "x" << entry.second;
+      std::cout << (imu_rejections.empty() ? "" : ")") << "; bias estimate (" << odometry.gyro().bias().transpose()
+                << ") rad/s\n";
+      std::cout << "motion prediction per frame:";
+      for (const auto& entry : predictions)
+        std::cout << (entry.first == predictions.begin()->first ? " " : ", ") << entry.first << " " << entry.second;
+      std::cout << "\n";
+    }
     std::cout << "time per frame [ms]     median     mean\n" << std::fixed << std::setprecision(2);
     for (const StageSeries& s : series)
       std::cout << "  " << std::left << std::setw(18) << s.name << std::right << std::setw(9) << median(s.values)
@@ -283,6 +415,7 @@ static int run(int argc, char** argv)
         std::cout << std::setprecision(4) << "accuracy vs poses.txt (" << metric.rule_description
                   << "): translational error " << metric.translation_error_percent << " %, rotational error "
                   << metric.rotation_error_deg_per_m << " deg/m, ATE RMSE " << ate.translation.rmse << " m\n";
+      printPredictionCheck(sequence.groundTruth(), predicted, prediction_sources);
       printCovarianceCheck(sequence, motions, covariances, tracked);
     }
   }

@@ -119,8 +119,8 @@ GyroSampleStatus GyroIntegrator::addSample(double stamp, const Eigen::Vector3d& 
   }
   if (rate.cwiseAbs().maxCoeff() > params_.max_rate)
   {
-    why << "angular rate (" << rate.x() << ", " << rate.y() << ", " << rate.z()
-        << ") rad/s is beyond the sensor range imu/max_rate = " << params_.max_rate << " rad/s";
+    why << "angular rate beyond the sensor range: (" << rate.x() << ", " << rate.y() << ", " << rate.z()
+        << ") rad/s, imu/max_rate = " << params_.max_rate << " rad/s";
     status.reason = why.str();
     return status;
   }
@@ -129,7 +129,7 @@ GyroSampleStatus GyroIntegrator::addSample(double stamp, const Eigen::Vector3d& 
     const double newest = samples_.back().stamp;
     if (stamp == newest)
     {
-      status.reason = "stamp " + seconds(stamp) + " repeats the previous sample's";
+      status.reason = "repeated stamp: " + seconds(stamp) + " is the previous sample's";
       return status;
     }
     if (stamp < newest && newest - stamp <= kRestartBackwards)
@@ -139,7 +139,7 @@ GyroSampleStatus GyroIntegrator::addSample(double stamp, const Eigen::Vector3d& 
     }
     if (stamp < newest)
     {
-      status.reason = "the IMU clock went back by " + seconds(newest - stamp) + ": samples restarted";
+      status.reason = "the IMU clock went back: by " + seconds(newest - stamp) + ", samples restarted";
       samples_.clear();
     }
     else if (stamp - newest > params_.max_gap)

@@ -315,6 +315,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   predictMotion(stamp);
   result.prediction = prediction_;
   result.prediction_reason = prediction_reason_;
+  result.predicted_motion = predicted_motion_;
   left.copyTo(current_->image[0]);
   right.copyTo(current_->image[1]);
 

@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -31,15 +32,23 @@ struct SyntheticDrive
   std::vector<cv::Mat> right;
   std::unique_ptr<SyntheticWorld> world;
 
-  explicit SyntheticDrive(int frames)
+  using TrajectoryMaker = std::function<SyntheticTrajectory(const SyntheticSequenceOptions&)>;
+
+  explicit SyntheticDrive(int frames) : SyntheticDrive(frames, 480, 160, &makeSyntheticTrajectory)
   {
-    options.width = 480;
-    options.height = 160;
+  }
+
+  /// Another size cut from the middle of the same camera, and another trajectory (e.g. a scenario
+  /// of msd_vo/sim/scenarios.h: the test then links msd_vo_sim).
+  SyntheticDrive(int frames, int width, int height, const TrajectoryMaker& make)
+  {
+    options.width = width;
+    options.height = height;
     options.camera.cx -= 0.5 * (1241 - options.width);
     options.camera.cy -= 0.5 * (376 - options.height);
     options.frames = frames;
     options.trajectory.stop_frames = 0;
-    trajectory = makeSyntheticTrajectory(options);
+    trajectory = make(options);
     ground_truth = trajectory.groundTruth();
     world = std::make_unique<SyntheticWorld>(makeSyntheticWorld(options, trajectory));
     left.resize(options.frames);

@@ -203,7 +203,7 @@ TEST(GyroIntegrator, OutOfOrderAndRepeatedStampsAreRejected)
   EXPECT_NE(s.reason.find("out of order"), std::string::npos) << s.reason;
   s = gyro.addSample(1.01, Eigen::Vector3d::Zero());
   EXPECT_FALSE(s.accepted);
-  EXPECT_NE(s.reason.find("repeats"), std::string::npos) << s.reason;
+  EXPECT_NE(s.reason.find("repeated stamp"), std::string::npos) << s.reason;
   EXPECT_EQ(gyro.size(), 2u);
   // More than 1 s back: the IMU clock restarted (a looping bag). The buffer starts again.
   s = gyro.addSample(0.0, Eigen::Vector3d::Zero());

@@ -79,6 +79,8 @@ struct FrameResult
   double disparity_offset_px = 0.0;  ///< disparity offset of the rectified pair learnt so far [px]
   /// The motion prediction this frame used (search window, RANSAC start, motion when lost).
   PredictionSource prediction = PredictionSource::None;
+  /// The predicted motion (previous <- current camera) of that prediction.
+  Eigen::Isometry3d predicted_motion = Eigen::Isometry3d::Identity();
   /// Why not the IMU (e.g. "imu/enabled is false", "the gyro samples stopped 0.5 s before the
   /// frame ..."); with the IMU, a note on bridged rejected samples or empty.
   std::string prediction_reason;
