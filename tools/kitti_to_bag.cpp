@@ -3,6 +3,7 @@
 // transform and, when poses.txt exists, the ground truth as a path for rviz.
 
 #include "interruption.h"
+#include "msd_vo/dataset/imu_data.h"
 #include "msd_vo/dataset/kitti_sequence.h"
 
 #include <cv_bridge/cv_bridge.h>
@@ -13,6 +14,7 @@
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_msgs/TFMessage.h>
@@ -28,9 +30,12 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -60,6 +65,9 @@ struct BagOptions
   std::size_t path_every = 10;                      ///< ground truth path written every N frames [frames]
   std::string compression = "none";                 ///< bag chunk compression: none, lz4, bz2
   bool quiet = false;                               ///< no progress on stderr
+  bool no_imu = false;                              ///< leave out SEQUENCE_DIR/imu.txt
+  std::string imu_topic = "/imu/data";              ///< topic of the IMU samples
+  std::string imu_frame = "imu_link";               ///< frame_id of the IMU samples
 };
 
 const char* const kUsage =
@@ -85,6 +93,15 @@ const char* const kUsage =
     "With --camera-is-base the images are in frame base_link (the base is the left camera,\n"
     "optical axes: z forward, y down), no tf_static is written, and the ground truth is\n"
     "poses.txt itself.\n"
+    "When SEQUENCE_DIR has imu.txt (make_synthetic_sequence --imu; not with --no-imu):\n"
+    "  /imu/data (--imu-topic)  sensor_msgs/Imu, one per sample, stamp = --start-time + t:\n"
+    "        angular_velocity and linear_acceleration (the specific force) in frame\n"
+    "        imu_link (--imu-frame); no orientation (orientation_covariance[0] = -1),\n"
+    "        the other covariances unknown (0); a gyro-only file: linear_acceleration_\n"
+    "        covariance[0] = -1. Samples are written up to the last frame's stamp.\n"
+    "  /tf_static also gets base_link -> imu_link: base_link <- camera_left_optical <- IMU\n"
+    "        with Tr_imu_to_cam0 from calib.txt (required then); with --camera-is-base\n"
+    "        base_link -> imu_link is Tr_imu_to_cam0 itself.\n"
     "/clock is not stored: rosbag play --clock publishes it from the bag time.\n";
 
 void printUsage(std::ostream& out, const po::options_description& options)
@@ -246,12 +263,63 @@ rosbag::compression::CompressionType parseCompression(const std::string& name)
   throw po::error("--compression must be none, lz4 or bz2, got '" + name + "'");
 }
 
+/// The samples of SEQUENCE_DIR/imu.txt and the IMU's pose in the left camera, when the bag gets them.
+struct BagImu
+{
+  std::vector<msd_vo::ImuSample> samples;
+  Eigen::Isometry3d camera_from_imu = Eigen::Isometry3d::Identity();
+};
+
+std::optional<BagImu> readBagImu(const msd_vo::KittiSequence& sequence, const BagOptions& options)
+{
+  const std::string path = sequence.directory() + "/imu.txt";
+  std::error_code error;
+  if (options.no_imu || !std::filesystem::is_regular_file(path, error))
+    return std::nullopt;
+  BagImu imu;
+  imu.samples = msd_vo::readImuFile(path);
+  const std::string calib = sequence.directory() + "/calib.txt";
+  const std::optional<Eigen::Isometry3d> camera_from_imu = msd_vo::readImuToCamera(calib);
+  if (!camera_from_imu)
+    throw std::runtime_error(path + " is there but " + calib +
+                             " has no Tr_imu_to_cam0 line (the IMU's pose in the left camera frame): cannot write "
+                             "the IMU's transform (or use --no-imu)");
+  imu.camera_from_imu = *camera_from_imu;
+  return imu;
+}
+
+sensor_msgs::Imu makeImuMessage(const msd_vo::ImuSample& sample, const ros::Time& stamp, const std::string& frame,
+                                std::uint32_t seq)
+{
+  sensor_msgs::Imu msg;
+  msg.header.seq = seq;
+  msg.header.stamp = stamp;
+  msg.header.frame_id = frame;
+  msg.orientation.w = 1.0;
+  msg.orientation_covariance[0] = -1.0;  // no orientation estimate (REP-145)
+  msg.angular_velocity.x = sample.gyro.x();
+  msg.angular_velocity.y = sample.gyro.y();
+  msg.angular_velocity.z = sample.gyro.z();
+  if (sample.accel.allFinite())
+  {
+    msg.linear_acceleration.x = sample.accel.x();
+    msg.linear_acceleration.y = sample.accel.y();
+    msg.linear_acceleration.z = sample.accel.z();
+  }
+  else
+  {
+    msg.linear_acceleration_covariance[0] = -1.0;
+  }
+  return msg;
+}
+
 struct BagSummary
 {
   std::size_t frames = 0;
   bool ground_truth = false;
   std::size_t paths = 0;
   double duration = 0.0;  ///< stamp of the last frame minus that of the first [s]
+  std::size_t imu_samples = 0;  ///< IMU messages written
 };
 
 BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& output, const BagOptions& options)
@@ -273,6 +341,7 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
   left_info.header.frame_id = left_frame;
   right_info.header.frame_id = options.right_frame;
 
+  const std::optional<BagImu> imu = readBagImu(sequence, options);
   TemporaryBagFile file(output);
   rosbag::Bag bag;
   bag.open(file.path(), rosbag::bagmode::Write);
@@ -285,6 +354,17 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
     Eigen::Isometry3d left_from_right = Eigen::Isometry3d::Identity();
     left_from_right.translation().x() = camera.baseline;
     tf_static.transforms.push_back(makeTransform(left_from_right, start, options.left_frame, options.right_frame));
+    if (imu)
+    {
+      tf_static.transforms.push_back(
+          makeTransform(base_from_camera * imu->camera_from_imu, start, options.base_frame, options.imu_frame));
+    }
+    bag.write("/tf_static", start, tf_static, latchedConnectionHeader<tf2_msgs::TFMessage>("/tf_static"));
+  }
+  else if (imu)
+  {
+    tf2_msgs::TFMessage tf_static;
+    tf_static.transforms.push_back(makeTransform(imu->camera_from_imu, start, options.base_frame, options.imu_frame));
     bag.write("/tf_static", start, tf_static, latchedConnectionHeader<tf2_msgs::TFMessage>("/tf_static"));
   }
 
@@ -297,6 +377,20 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
 
   BagSummary summary;
   summary.ground_truth = has_ground_truth;
+  std::size_t imu_next = 0;
+  const auto writeImuUpTo = [&](double t) {
+    // Each sample before the images of the first frame at or after it, as a live IMU precedes them.
+    for (; imu && imu_next < imu->samples.size() && imu->samples[imu_next].stamp <= t; ++imu_next)
+    {
+      const msd_vo::ImuSample& sample = imu->samples[imu_next];
+      if (!std::isfinite(sample.stamp) || start.toSec() + sample.stamp <= 0.0)
+        continue;  // no valid ROS time
+      const ros::Time stamp = start + ros::Duration(sample.stamp);
+      bag.write(options.imu_topic, stamp,
+                makeImuMessage(sample, stamp, options.imu_frame, static_cast<std::uint32_t>(imu_next)));
+      ++summary.imu_samples;
+    }
+  };
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   std::size_t last_tenth = 0;
   cv::Mat left;
@@ -308,6 +402,7 @@ BagSummary writeBag(const msd_vo::KittiSequence& sequence, const std::string& ou
       throw Interrupted("interrupted at frame " + std::to_string(i) + ": " + output + " not written");
     }
     sequence.readFrame(i, left, right);
+    writeImuUpTo(sequence.timestamp(i));
     // Start + duration keeps the stamps exact to the nanosecond (one rounding, not two).
     const ros::Time stamp = start + ros::Duration(sequence.timestamp(i));
 
@@ -405,7 +500,12 @@ static int run(int argc, char** argv)
      "i+1 poses: N = 1 makes the bag grow with the square of the frame count)")
     ("compression", po::value<std::string>(&options.compression)->default_value(options.compression),
      "bag compression: none, lz4 or bz2")
-    ("quiet,q", po::bool_switch(&options.quiet), "print neither progress nor the summary");
+    ("quiet,q", po::bool_switch(&options.quiet), "print neither progress nor the summary")
+    ("no-imu", po::bool_switch(&options.no_imu), "leave out SEQUENCE_DIR/imu.txt (no /imu/data, no imu_link)")
+    ("imu-topic", po::value<std::string>(&options.imu_topic)->default_value(options.imu_topic),
+     "topic of the IMU samples (when imu.txt is there)")
+    ("imu-frame", po::value<std::string>(&options.imu_frame)->default_value(options.imu_frame),
+     "frame_id of the IMU samples (when imu.txt is there)");
   // clang-format on
   po::options_description hidden;
   hidden.add_options()("sequence", po::value<std::string>(&sequence_dir))("output", po::value<std::string>(&output));
@@ -437,7 +537,7 @@ static int run(int argc, char** argv)
       throw po::error("--path-every must be at least 1");
     }
     if (options.left_frame.empty() || options.right_frame.empty() || options.base_frame.empty() ||
-        options.odom_frame.empty())
+        options.odom_frame.empty() || options.imu_frame.empty() || options.imu_topic.empty())
     {
       throw po::error("frame ids must not be empty");
     }
@@ -476,6 +576,12 @@ static int run(int argc, char** argv)
       {
         std::printf("  tf_static    %s -> %s (optical rotation), %s -> %s\n", options.base_frame.c_str(),
                     options.left_frame.c_str(), options.left_frame.c_str(), options.right_frame.c_str());
+      }
+      if (summary.imu_samples > 0)
+      {
+        std::printf("  imu          %s (%zu samples, frame_id %s), tf_static %s -> %s\n", options.imu_topic.c_str(),
+                    summary.imu_samples, options.imu_frame.c_str(), options.base_frame.c_str(),
+                    options.imu_frame.c_str());
       }
       if (summary.ground_truth)
       {
