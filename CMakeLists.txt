@@ -454,6 +454,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/bag_nodelet.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
   add_rostest(test/rostest/bag_node.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} stereo_odometry_node)
   add_rostest(test/rostest/bag_kitti_raw.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
+  # the gyro-aided prediction from a bag with /imu/data (a fast-turn sequence with its IMU)
+  add_rostest(test/rostest/bag_imu.test DEPENDENCIES ${MSD_VO_BAG_TEST_PROGRAMS} msd_vo_nodelet)
   # <<< tests: rostest bags
 
   # >>> tests: robustness (ros)
@@ -462,6 +464,10 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(robustness_test test/rostest/robustness_nodelet.test test/rostest/robustness_test.cpp)
   target_link_libraries(robustness_test msd_vo_ros msd_vo_dataset)
   add_dependencies(robustness_test msd_vo_nodelet)
+  # the gyro-aided prediction through the nodelet: ~imu, the IMU mounting from tf, bad IMU input
+  add_rostest_gtest(imu_test test/rostest/imu_nodelet.test test/rostest/imu_test.cpp)
+  target_link_libraries(imu_test msd_vo_ros msd_vo_dataset msd_vo_sim)
+  add_dependencies(imu_test msd_vo_nodelet)
   # 20,000 frames through the nodelet: memory and time per frame at the start and the end
   add_rostest_gtest(long_run_test test/rostest/long_run.test test/rostest/long_run_test.cpp)
   target_link_libraries(long_run_test msd_vo_ros msd_vo_dataset)

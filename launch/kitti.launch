@@ -33,6 +33,8 @@
   <arg name="config" default="$(find msd_vo)/config/msd_vo.yaml" doc="YAML file of pipeline parameters"/>
   <arg name="standalone" default="false" doc="run stereo_odometry_node instead of the nodelet"/>
   <arg name="base_frame_id" default="base_link" doc="the odometry's robot frame (parent of the camera in tf)"/>
+  <arg name="use_imu" default="false" doc="gyro-aided motion prediction from the bag's IMU (kitti_to_bag of a folder with imu.txt)"/>
+  <arg name="imu" default="/imu/data" doc="IMU topic in the bag"/>
 
   <!-- Topics in the bag; the defaults are kitti_to_bag's. -->
   <arg name="left_image" default="/stereo/left/image_rect" doc="rectified left image topic in the bag"/>
@@ -61,6 +63,8 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="standalone" value="$(arg standalone)"/>
     <arg name="base_frame_id" value="$(arg base_frame_id)"/>
+    <arg name="use_imu" value="$(arg use_imu)"/>
+    <arg name="imu" value="$(arg imu)"/>
     <arg name="rviz" value="false"/>
   </include>
 

@@ -22,6 +22,10 @@
   <arg name="rviz" default="false" doc="open rviz with config/rviz/stereo_odometry.rviz"/>
   <arg name="standalone" default="false" doc="run stereo_odometry_node instead of the nodelet"/>
   <arg name="output" default="screen" doc="log output of the odometry: screen or log"/>
+  <!-- use_imu:=true adds the gyro ($(arg imu), sensor_msgs/Imu) to the motion prediction. -->
+  <arg name="use_imu" default="false"
+       doc="gyro-aided motion prediction: sets imu/enabled and subscribes ~imu (sensor_msgs/Imu); the IMU's mounting comes from tf"/>
+  <arg name="imu" default="/imu/data" doc="the IMU topic (remapped to the odometry's ~imu)"/>
 
   <arg name="own_manager" value="$(eval manager == '' and not standalone)"/>
   <arg name="manager_name" value="$(eval 'stereo_odometry_manager' if manager == '' else manager)"/>
@@ -30,6 +34,7 @@
   <remap from="right/image_rect" to="$(arg stereo)/right/$(arg image)"/>
   <remap from="left/camera_info" to="$(arg stereo)/left/camera_info"/>
   <remap from="right/camera_info" to="$(arg stereo)/right/camera_info"/>
+  <remap from="$(arg node_name)/imu" to="$(arg imu)"/>
 
   <!-- The private namespace of the nodelet or node, whichever runs. -->
   <group ns="$(arg node_name)">
@@ -39,6 +44,7 @@
     <param name="publish_tf" value="$(arg publish_tf)"/>
     <param name="invert_tf" value="$(arg invert_tf)"/>
     <param name="approximate_sync" value="$(arg approximate_sync)"/>
+    <param name="imu/enabled" value="$(arg use_imu)"/>
   </group>
 
   <node if="$(arg own_manager)" pkg="nodelet" type="nodelet" name="stereo_odometry_manager" args="manager"

@@ -10,6 +10,13 @@ bool ok                  # true when this frame's motion was estimated from the 
 bool reference_changed   # this frame became the reference frame for the next ones
 float64 disparity_offset_px  # disparity offset of the rectified pair learnt so far [px] (see config/msd_vo.yaml)
 
+# Motion prediction (centre of the temporal search window, start of the estimate, motion when lost)
+string prediction          # "imu" (gyro rotation + constant-velocity translation), "constant_velocity",
+                           # or "none" (first frame, no motion known yet, rejected set)
+string prediction_reason   # why not "imu", e.g. "imu/enabled is false", "the gyro samples stopped 0.5 s
+                           # before the frame ..."; with "imu": a note on bridged samples, or empty
+float64[3] gyro_bias       # gyro bias estimate, IMU frame [rad/s]
+
 # Counts per pipeline step
 int32 corners_left       # FAST corners kept in the left image
 int32 corners_right      # FAST corners kept in the right image

@@ -292,6 +292,10 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.ok = result.ok();
   info.reference_changed = result.reference_changed;
   info.disparity_offset_px = result.disparity_offset_px;
+  info.prediction = toString(result.prediction);
+  info.prediction_reason = result.prediction_reason;
+  for (int k = 0; k < 3; ++k)
+    info.gyro_bias[k] = result.gyro_bias[k];
   info.corners_left = result.counts.corners_left;
   info.corners_right = result.counts.corners_right;
   info.stereo_matches = result.counts.stereo_matches;

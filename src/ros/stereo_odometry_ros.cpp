@@ -23,6 +23,8 @@ namespace
 using Clock = std::chrono::steady_clock;
 
 constexpr double kThrottle = 5.0;  // [s] between repeated per-frame messages
+// IMU messages queued between two stereo sets at most (5 s at 200 Hz): beyond, the oldest go.
+constexpr std::size_t kMaxQueuedImu = 1000;
 
 double millisecondsSince(Clock::time_point start)
 {
@@ -61,6 +63,12 @@ void fromConfig(const StereoOdometryConfig& c, StereoOdometryParams& p)
   p.estimator.inlier_threshold_px = c.inlier_threshold_px;
   p.estimator.ransac_iterations = c.ransac_iterations;
   p.odometry.reference_min_flow_px = c.reference_min_flow_px;
+}
+
+/// The kind of an IMU problem for throttling: its text up to the first number.
+std::string problemKind(const std::string& text)
+{
+  return text.substr(0, text.find_first_of("0123456789+-("));
 }
 
 bool sameCamera(const StereoCamera& a, const StereoCamera& b)
@@ -131,6 +139,15 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
 
   const int queue = ros_params_.queue_size;
   const image_transport::TransportHints hints("raw", ros::TransportHints(), private_nh_);
+  if (params_.imu.enabled)
+  {
+    // Before the images: samples that precede the first frames are already there.
+    imu_sub_ = private_nh_.subscribe("imu", 500, &StereoOdometryRos::imuCallback, this);
+    ROS_INFO_NAMED(name_,
+                   "IMU-aided motion prediction on (imu/enabled): gyro from %s, its frame's rotation from tf (%s <- "
+                   "the IMU's header.frame_id)",
+                   imu_sub_.getTopic().c_str(), ros_params_.base_frame_id.c_str());
+  }
   left_sub_.subscribe(it_, "left/image_rect", queue, hints);
   right_sub_.subscribe(it_, "right/image_rect", queue, hints);
   left_info_sub_.subscribe(nh_, "left/camera_info", queue);
@@ -170,6 +187,7 @@ StereoOdometryRos::~StereoOdometryRos()
   right_sub_.unsubscribe();
   left_info_sub_.unsubscribe();
   right_info_sub_.unsubscribe();
+  imu_sub_.shutdown();
   reset_service_.shutdown();
   set_pose_service_.shutdown();
 }
@@ -274,6 +292,8 @@ void StereoOdometryRos::stereoCallback(const sensor_msgs::ImageConstPtr& left,
     odometry_->setCamera(camera);
   }
   lookupCameraTransform(left->header.frame_id);
+  if (params_.imu.enabled)
+    feedImu();
 
   const FrameResult result = odometry_->process(left_grey->image, right_grey->image, stamp.toSec());
   if (result.status == TrackingStatus::InvalidInput)
@@ -294,12 +314,131 @@ void StereoOdometryRos::stereoCallback(const sensor_msgs::ImageConstPtr& left,
   else if (!result.ok() && result.status != TrackingStatus::FirstFrame)
   {
     ROS_WARN_THROTTLE_NAMED(kThrottle, name_,
-                            "tracking failed at %.3f s (%s: %s); publishing the constant-velocity prediction "
+                            "tracking failed at %.3f s (%s: %s); publishing the %s prediction "
                             "with a large covariance",
-                            stamp.toSec(), toString(result.status), result.reason.c_str());
+                            stamp.toSec(), toString(result.status), result.reason.c_str(),
+                            result.prediction == PredictionSource::Imu ? "gyro + constant-velocity"
+                                                                       : "constant-velocity");
+  }
+  if (params_.imu.enabled && result.status != TrackingStatus::FirstFrame &&
+      result.prediction != PredictionSource::Imu && imuWarningDue("fallback: " + problemKind(result.prediction_reason)))
+  {
+    ROS_WARN_NAMED(name_, "no gyro prediction at %.3f s (%s): constant velocity instead. Gyro topic: %s",
+                   stamp.toSec(), result.prediction_reason.c_str(), imu_sub_.getTopic().c_str());
   }
   publishResult(result, left, left_grey->image,
                 std::chrono::duration<double, std::milli>(Clock::now() - started).count() - result.times.total_ms);
+}
+
+void StereoOdometryRos::imuCallback(const sensor_msgs::ImuConstPtr& msg)
+{
+  std::lock_guard<std::mutex> lock(imu_mutex_);
+  imu_queue_.push_back({ msg->header.stamp.toSec(),
+                         Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z),
+                         msg->header.frame_id });
+  if (imu_queue_.size() > kMaxQueuedImu)
+  {
+    imu_queue_.pop_front();
+    ++imu_overflow_;
+  }
+}
+
+bool StereoOdometryRos::imuWarningDue(const std::string& kind)
+{
+  // Throttled per kind of problem, not per call site: a NaN stream must not hide a clock that
+  // went backwards a second later.
+  const double now = healthClock();
+  if (imu_warned_.size() > 100)
+    imu_warned_.clear();
+  auto it = imu_warned_.find(kind);
+  if (it != imu_warned_.end() && now - it->second < kThrottle)
+    return false;
+  imu_warned_[kind] = now;
+  return true;
+}
+
+std::string StereoOdometryRos::cameraFromImu(const std::string& imu_frame, Eigen::Quaterniond& camera_from_imu)
+{
+  if (!has_base_cam_)
+    return "the camera's pose in " + ros_params_.base_frame_id + " is not known (see the warning about " +
+           ros_params_.base_frame_id + " <- camera), so neither is the IMU's rotation into the camera frame";
+  if (imu_frame.empty())
+    return "the IMU messages have an empty header.frame_id: their rotation into the camera frame is unknown";
+  auto found = base_from_imu_.find(imu_frame);
+  if (found == base_from_imu_.end())
+  {
+    Eigen::Quaterniond base_from_imu = Eigen::Quaterniond::Identity();
+    if (imu_frame != ros_params_.base_frame_id)
+    {
+      // Like the camera's: only the first attempt per frame waits; the transform is taken as static.
+      if (imu_tf_attempted_.size() > 100)
+        imu_tf_attempted_.clear();  // a stream of ever new frame names must not grow it
+      const bool first = !imu_tf_attempted_[imu_frame];
+      imu_tf_attempted_[imu_frame] = true;
+      try
+      {
+        const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
+            ros_params_.base_frame_id, imu_frame, ros::Time(0), ros::Duration(first ? ros_params_.tf_timeout : 0.0));
+        base_from_imu = Eigen::Quaterniond(t.transform.rotation.w, t.transform.rotation.x, t.transform.rotation.y,
+                                           t.transform.rotation.z);
+      }
+      catch (const tf2::TransformException& e)
+      {
+        return "no transform " + ros_params_.base_frame_id + " <- " + imu_frame + " in tf (" + e.what() +
+               "); publish the IMU mounting, e.g. with a static_transform_publisher";
+      }
+      if (!base_from_imu.coeffs().allFinite() || base_from_imu.norm() < 1e-6)
+        return "the transform " + ros_params_.base_frame_id + " <- " + imu_frame + " in tf has no valid rotation";
+    }
+    found = base_from_imu_.emplace(imu_frame, base_from_imu.normalized()).first;
+    const Eigen::Quaterniond q = found->second;
+    ROS_INFO_NAMED(name_, "IMU frame %s in %s: quaternion (x %.4f, y %.4f, z %.4f, w %.4f)", imu_frame.c_str(),
+                   ros_params_.base_frame_id.c_str(), q.x(), q.y(), q.z(), q.w());
+  }
+  camera_from_imu = (Eigen::Quaterniond(T_base_cam_.linear()).conjugate() * found->second).normalized();
+  return "";
+}
+
+void StereoOdometryRos::feedImu()
+{
+  std::deque<QueuedImu> queued;
+  std::size_t overflow = 0;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    queued.swap(imu_queue_);
+    std::swap(overflow, imu_overflow_);
+  }
+  if (overflow > 0 && imuWarningDue("overflow"))
+  {
+    ROS_WARN_NAMED(name_, "%s: %zu IMU messages dropped between two stereo sets (more than %zu)",
+                   imu_sub_.getTopic().c_str(), overflow, kMaxQueuedImu);
+  }
+  for (const QueuedImu& sample : queued)
+  {
+    Eigen::Quaterniond camera_from_imu;
+    const std::string unknown = cameraFromImu(sample.frame_id, camera_from_imu);
+    if (!unknown.empty())
+    {
+      if (imuWarningDue("frame " + sample.frame_id))
+      {
+        ROS_WARN_NAMED(name_, "%s: IMU samples in frame '%s' rejected: %s", imu_sub_.getTopic().c_str(),
+                       sample.frame_id.c_str(), unknown.c_str());
+      }
+      continue;
+    }
+    if (!has_camera_from_imu_ || !camera_from_imu.isApprox(camera_from_imu_, 1e-12))
+    {
+      camera_from_imu_ = camera_from_imu;
+      has_camera_from_imu_ = true;
+      odometry_->setCameraFromImu(camera_from_imu_);
+    }
+    const GyroSampleStatus status = odometry_->addGyroSample(sample.stamp, sample.rate);
+    if (!status.reason.empty() && imuWarningDue(problemKind(status.reason)))
+    {
+      ROS_WARN_NAMED(name_, "%s: IMU sample at %.3f s %s: %s", imu_sub_.getTopic().c_str(), sample.stamp,
+                     status.accepted ? "accepted" : "rejected", status.reason.c_str());
+    }
+  }
 }
 
 void StereoOdometryRos::lookupCameraTransform(const std::string& camera_frame)

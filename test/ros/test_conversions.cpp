@@ -396,6 +396,28 @@ TEST(Output, PointCloudAndInfo)
   EXPECT_DOUBLE_EQ(info.wrapper_ms, 1.5);
 }
 
+TEST(Conversions, InfoMessageSaysWhichMotionPredictionAndWhyNotTheImu)
+{
+  std_msgs::Header header;
+  msd_vo::FrameResult result;
+  result.status = msd_vo::TrackingStatus::Ok;
+  result.prediction = msd_vo::PredictionSource::ConstantVelocity;
+  result.prediction_reason = "the gyro samples stopped 0.5 s before the frame";
+  result.gyro_bias = Eigen::Vector3d(0.001, -0.002, 0.003);
+  msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
+  EXPECT_EQ(info.prediction, "constant_velocity");
+  EXPECT_EQ(info.prediction_reason, "the gyro samples stopped 0.5 s before the frame");
+  EXPECT_DOUBLE_EQ(info.gyro_bias[0], 0.001);
+  EXPECT_DOUBLE_EQ(info.gyro_bias[1], -0.002);
+  EXPECT_DOUBLE_EQ(info.gyro_bias[2], 0.003);
+  result.prediction = msd_vo::PredictionSource::Imu;
+  result.prediction_reason.clear();
+  info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
+  EXPECT_EQ(info.prediction, "imu");
+  EXPECT_EQ(info.prediction_reason, "");
+  EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).prediction, "none");
+}
+
 
 TEST(RosWrapperParams, DefaultsAreValid)
 {

@@ -15,7 +15,9 @@
 Checks: dropped frames <= ~max_dropped; |translational error - ~expected_translation_error| <=
 ~translation_error_tolerance [%]; every pose equals the offline runner's within
 ~offline_position_tolerance [m] and ~offline_rotation_tolerance (rotation-matrix entries) when
-~compare_poses is true; |error - offline error| <= ~offline_error_tolerance [%].
+~compare_poses is true; |error - offline error| <= ~offline_error_tolerance [%]; with
+~expected_prediction (e.g. "imu") every frame after the second used that motion prediction (~info).
+~offline_args are added to the offline runner's command line (e.g. "--set imu/enabled=true").
 A negative expected error or max_dropped switches that check off (measurement runs).
 """
 
@@ -277,8 +279,8 @@ class BagRegression(unittest.TestCase):
 
         # 5. The offline runner on the same frames and parameters.
         offline = os.path.join(work, "offline.txt")
-        run([program("kitti_odometry"), sequence, "--output", offline, "--config", config, "--quiet"] + frame_args,
-            "kitti_odometry", 600)
+        run([program("kitti_odometry"), sequence, "--output", offline, "--config", config, "--quiet"] + frame_args +
+            p("offline_args", "").split(), "kitti_odometry", 600)
         sequence_truth = os.path.join(work, "sequence_ground_truth.txt")
         truth_lines = open(os.path.join(sequence, "poses.txt")).read().split("\n")
         odometry_to_kitti.write_atomically(sequence_truth, [line for line in truth_lines if line.strip()]
@@ -315,6 +317,11 @@ class BagRegression(unittest.TestCase):
             results["info_wrapper_ms_mean"] = mean([i.wrapper_ms for i in infos])
             # sim-time latency: stamp to publish in bag seconds; / rate gives wall time (10 ms /clock steps)
             results["info_latency_ms_mean_wall"] = mean([i.latency_ms for i in infos]) / rate
+            # The motion prediction of each frame after the first two (the first knows no motion).
+            results["info_predictions"] = {}
+            for i in sorted(infos, key=lambda m: m.header.stamp.to_nsec())[2:]:
+                kind = getattr(i, "prediction", "")
+                results["info_predictions"][kind] = results["info_predictions"].get(kind, 0) + 1
         rospy.loginfo("bag regression results: %s", json.dumps(results, indent=1, sort_keys=True))
         print("bag regression results: " + json.dumps(results, sort_keys=True))
         results_file = p("results_file", "")
@@ -349,6 +356,14 @@ class BagRegression(unittest.TestCase):
         offline = self.results["offline_translation_error_percent"]
         self.assertLessEqual(abs(online - offline), tolerance,
                              "through ROS %.4f %%, offline %.4f %%" % (online, offline))
+
+    def test_motion_prediction(self):
+        expected = rospy.get_param("~expected_prediction", "")
+        if not expected:
+            self.skipTest("no ~expected_prediction given")
+        predictions = self.results.get("info_predictions", {})
+        self.assertEqual(set(predictions), {expected},
+                         "every frame after the second should be predicted by %s: %s" % (expected, predictions))
 
     def test_same_trajectory_as_offline_runner(self):
         if not rospy.get_param("~compare_poses", True):

@@ -20,6 +20,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/Imu.h>
 #include <std_srvs/Empty.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -29,6 +30,7 @@
 
 #include <atomic>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -54,6 +56,16 @@ namespace msd_vo
  * The camera pose in the base frame (T_base_cam) is looked up from tf once (base_frame_id <- the
  * left image's frame_id) and then kept: it is assumed static. Until it is found, identity is used
  * with a throttled warning. The odom frame is the base frame at the first frame.
+ *
+ * With ~imu/enabled (launch argument use_imu) it also subscribes to ~imu (sensor_msgs/Imu) and
+ * hands the angular rates to the core for the motion prediction: the callback only queues them;
+ * each stereo set first gives the core the samples that came, with the IMU's rotation into the
+ * camera frame from tf (base_frame_id <- the IMU's header.frame_id, and base <- camera; both looked
+ * up once per frame and kept). A sample whose frame is not in tf (or while base <- camera is not
+ * known) is not given to the core, a sample the core rejects (NaN, beyond imu/max_rate, out of
+ * order) neither: each with a throttled warning that names the topic, the frame or the reason.
+ * When the gyro cannot predict a frame, the core falls back to constant velocity; a throttled
+ * warning and ~info's prediction / prediction_reason say so.
  *
  * Thread safety: callbacks may run on several threads (multi-threaded nodelet manager); one mutex
  * serialises everything that touches the core and the output state.
@@ -85,6 +97,14 @@ private:
 
   void stereoCallback(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::CameraInfoConstPtr& left_info,
                       const sensor_msgs::ImageConstPtr& right, const sensor_msgs::CameraInfoConstPtr& right_info);
+  /// Queues the sample (imu_mutex_ only: never waits for a frame being processed).
+  void imuCallback(const sensor_msgs::ImuConstPtr& msg);
+  /// Gives the core the queued IMU samples (caller holds mutex_; the core exists).
+  void feedImu();
+  /// The IMU's rotation into the camera frame for samples in @p imu_frame; empty, or why it is not known.
+  std::string cameraFromImu(const std::string& imu_frame, Eigen::Quaterniond& camera_from_imu);
+  /// True when a warning of this @p kind of IMU problem was not given in the last 5 s (caller holds mutex_).
+  bool imuWarningDue(const std::string& kind);
   void checkSync(const ros::WallTimerEvent& event);
   /// ExactTime's drop callback: an incomplete set that will never be synchronised.
   void countDropped(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::CameraInfoConstPtr& left_info,
@@ -127,6 +147,23 @@ private:
   ros::Time last_output_stamp_;  // stamp of the last published odometry (twist interval)
   std::deque<geometry_msgs::PoseStamped> path_;
   OdometryHealth health_;  // what /diagnostics reports
+
+  // IMU (with imu/enabled): samples queued by imuCallback, handed to the core by feedImu.
+  struct QueuedImu
+  {
+    double stamp;
+    Eigen::Vector3d rate;
+    std::string frame_id;
+  };
+  ros::Subscriber imu_sub_;
+  std::mutex imu_mutex_;  // guards imu_queue_ only
+  std::deque<QueuedImu> imu_queue_;
+  std::size_t imu_overflow_ = 0;                             // queued samples dropped (under imu_mutex_)
+  std::map<std::string, Eigen::Quaterniond> base_from_imu_;  // per IMU frame, once found in tf
+  std::map<std::string, bool> imu_tf_attempted_;             // the first (waiting) lookup was done
+  std::map<std::string, double> imu_warned_;                 // kind of IMU problem -> last warning [s, wall]
+  bool has_camera_from_imu_ = false;
+  Eigen::Quaterniond camera_from_imu_ = Eigen::Quaterniond::Identity();  // what the core has
 
   image_transport::ImageTransport it_;
   image_transport::SubscriberFilter left_sub_;
