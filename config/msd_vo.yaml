@@ -136,8 +136,8 @@ imu:
   max_gap: 0.1
   # gyro samples beyond this on an axis are rejected (sensor range) [rad/s]
   max_rate: 35.0
-  # weight of one frame in the running gyro bias estimate (0: no bias estimate)
-  bias_adaptation: 0.05
+  # weight of one frame in the gyro bias estimate: the mean of the first 1/weight frames, then an exponential average (0: no bias estimate)
+  bias_adaptation: 0.01
   # frames with fewer inliers do not update the gyro bias
   bias_min_inliers: 40
   # frames whose gyro and visual rotation differ by more do not update the gyro bias [rad]

@@ -269,9 +269,13 @@ bool GyroIntegrator::updateBias(double t0, double t1, const Eigen::Quaterniond& 
   const Eigen::Vector3d correction = lu.solve(residual);
   if (!correction.allFinite())
     return false;
-  // An exponential average of the per-frame observations: the visual rotation of one frame is
-  // noisy (KITTI: ~0.01 deg, i.e. ~0.002 rad/s of bias at 10 Hz), the bias changes slowly.
-  bias_ += params_.bias_adaptation * correction;
+  // A running mean of the per-frame observations for the first 1 / bias_adaptation of them, then
+  // an exponential average with that weight: one observation is noisy (the gyro's own white noise
+  // over a frame, ~0.016 rad/s per axis for a MEMS gyro at 10 Hz; the visual rotation's error),
+  // the bias changes slowly.
+  ++bias_observations_;
+  const double weight = std::max(params_.bias_adaptation, 1.0 / bias_observations_);
+  bias_ += weight * correction;
   bias_ = bias_.cwiseMax(-params_.max_bias).cwiseMin(params_.max_bias);
   return true;
 }

@@ -99,7 +99,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "longest stretch without a gyro sample that is bridged; longer: constant velocity instead [s]");
   v.visit("imu/max_rate", i.max_rate, "gyro samples beyond this on an axis are rejected (sensor range) [rad/s]");
   v.visit("imu/bias_adaptation", i.bias_adaptation,
-          "weight of one frame in the running gyro bias estimate (0: no bias estimate)");
+          "weight of one frame in the gyro bias estimate: the mean of the first 1/weight frames, then an "
+          "exponential average (0: no bias estimate)");
   v.visit("imu/bias_min_inliers", i.bias_min_inliers, "frames with fewer inliers do not update the gyro bias");
   v.visit("imu/bias_max_residual", i.bias_max_residual,
           "frames whose gyro and visual rotation differ by more do not update the gyro bias [rad]");

@@ -150,6 +150,33 @@ TEST(GyroIntegrator, BiasIsLearntFromTheVisualRotationAndRemoved)
   EXPECT_LT(after, 1e-5);
 }
 
+TEST(GyroIntegrator, BiasStartsAsTheMeanOfTheObservationsThenForgetsSlowly)
+{
+  // The default weight 0.01: the first observation is taken whole, the first 100 are averaged,
+  // later ones move the estimate by 1 % each.
+  GyroIntegrator gyro(enabled());
+  gyro.setCameraFromImu(Eigen::Quaterniond::Identity());
+  const double bias = 0.01;  // [rad/s] on z
+  feed(gyro, 0.0, 9.5, [&](double) -> Eigen::Vector3d { return Eigen::Vector3d(0.0, 0.0, 1.0 + bias); });
+  const auto truth = [](double dt) { return Eigen::Quaterniond(Eigen::AngleAxisd(dt, Eigen::Vector3d::UnitZ())); };
+  ASSERT_TRUE(gyro.updateBias(0.0, 0.1, truth(0.1)));
+  EXPECT_NEAR(gyro.bias().z(), bias, 1e-6);
+  // Observations alternating +-0.005 rad/s around the truth: the mean stays on it.
+  for (int k = 1; k < 100; ++k)
+  {
+    const double t0 = 0.09 * k;  // overlapping frames: all within the 10 s the integrator keeps
+    const double off = (k % 2 ? 1.0 : -1.0) * 0.005 * 0.1;
+    ASSERT_TRUE(gyro.updateBias(t0, t0 + 0.1, truth(0.1 - off)));
+  }
+  EXPECT_NEAR(gyro.bias().z(), bias, 1e-4);
+  // After that, one observation off by 0.01 rad/s moves the estimate by about 1 % of it.
+  const double before = gyro.bias().z();
+  ASSERT_TRUE(gyro.updateBias(9.2, 9.3, truth(0.1 - 0.01 * 0.1)));
+  EXPECT_NEAR(gyro.bias().z() - before, 0.01 * 0.01, 2e-5);
+  gyro.resetBias();
+  EXPECT_EQ(gyro.bias(), Eigen::Vector3d::Zero());
+}
+
 TEST(GyroIntegrator, BiasIgnoresVisualRotationsThatDisagreeAndStaysBounded)
 {
   ImuParams p = enabled();

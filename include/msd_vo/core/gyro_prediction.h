@@ -25,9 +25,10 @@ struct ImuParams
   double max_gap = 0.1;
   /// Sensor range: a sample with an angular rate beyond this on any axis is rejected [rad/s]; (0, 1000].
   double max_rate = 35.0;
-  /// Weight of one frame's bias observation in the running (exponentially averaged) gyro bias
-  /// estimate; 0: the bias stays at zero. [0, 1].
-  double bias_adaptation = 0.05;
+  /// Weight of one frame's bias observation in the gyro bias estimate: the mean of the first
+  /// 1 / bias_adaptation observations, then an exponential average with this weight (a memory of
+  /// about 1 / bias_adaptation frames); 0: the bias stays at zero. [0, 1].
+  double bias_adaptation = 0.01;
   /// Frames with fewer inliers do not update the bias (only well-tracked frames) [count]; [0, 1e6].
   int bias_min_inliers = 40;
   /// A frame whose gyro rotation differs from the visual one by more than this does not update the
@@ -81,7 +82,7 @@ struct GyroRotation
  * two samples is taken as linear in time (each piece integrated by its midpoint rate, i.e. the
  * trapezoid rule); within max_gap of the first or last sample the end rate is held. After a frame
  * whose visual rotation is trusted, updateBias() moves the bias estimate towards the bias that
- * would make the gyro agree with the vision.
+ * would make the gyro agree with the vision (solved through the integration's bias Jacobian).
  *
  * Rejected samples (addSample returns why): non-finite stamp or rate, |rate| > max_rate on an axis,
  * a stamp equal to or up to 1 s before the newest one (out of order). A stamp more than 1 s before
@@ -144,6 +145,7 @@ public:
   void resetBias()
   {
     bias_.setZero();
+    bias_observations_ = 0;
   }
 
   /// @brief Forgets the samples (not the rotation, not the bias).
@@ -172,6 +174,7 @@ private:
   Eigen::Quaterniond camera_from_imu_ = Eigen::Quaterniond::Identity();
   bool has_camera_from_imu_ = false;
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();
+  long bias_observations_ = 0;  // used by updateBias so far
   std::deque<Sample> samples_;
 };
 
