@@ -3,6 +3,8 @@
 #include "msd_vo/core/parameter_check.h"
 #include "msd_vo/core/se3.h"
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>

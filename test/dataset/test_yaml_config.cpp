@@ -302,7 +302,7 @@ TEST(ParameterNames, AreUniqueAndSectioned)
   std::vector<std::string> sorted = names;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
-  const std::regex form(R"((detector|descriptor|matcher|bucketing|refinement|estimator|odometry)/[a-z0-9_]+)");
+  const std::regex form(R"((detector|descriptor|matcher|bucketing|refinement|estimator|odometry|imu)/[a-z0-9_]+)");
   for (const std::string& name : names)
     EXPECT_TRUE(std::regex_match(name, form)) << name;
 }

@@ -291,7 +291,7 @@ TEST_F(OfflineFaults, InvalidParametersExitTwoNamingThem)
     if (row != table.end() && !row->second.empty() && sections.insert(name.substr(0, name.find('/'))).second)
       assignments.push_back(name + "=" + row->second.front());
   }
-  EXPECT_EQ(sections.size(), 7U);
+  EXPECT_EQ(sections.size(), 8U);  // detector .. odometry, imu
   for (const std::string& assignment : assignments)
   {
     const std::string name = assignment.substr(0, assignment.find('='));
