@@ -40,6 +40,8 @@
   <arg name="rectify" default="false"
        doc="the bag's images are raw (image_raw + the raw camera_info): rectify them with image_proc first"/>
   <arg name="image" value="$(eval 'image_raw' if rectify else 'image_rect')"/>
+  <arg name="use_imu" default="false" doc="gyro-aided motion prediction from the bag's IMU (kitti_to_bag of a folder with imu.txt)"/>
+  <arg name="imu" default="/imu/data" doc="IMU topic in the bag"/>
 
   <!-- Topics in the bag; the defaults are kitti_to_bag's. -->
   <arg name="left_image" default="/stereo/left/$(arg image)" doc="left image topic in the bag (raw with rectify)"/>
@@ -69,6 +71,8 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="standalone" value="$(arg standalone)"/>
     <arg name="base_frame_id" value="$(arg base_frame_id)"/>
+    <arg name="use_imu" value="$(arg use_imu)"/>
+    <arg name="imu" value="$(arg imu)"/>
     <arg name="rviz" value="false"/>
   </include>
 

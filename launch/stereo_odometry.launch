@@ -6,7 +6,9 @@
   Subscribes $(arg stereo)/$(arg left)/$(arg image), $(arg stereo)/$(arg right)/$(arg image) and
   their camera_info; publishes /$(arg node_name)/odometry, pose, path, info, point_cloud,
   features_image and tf odom -> base_link. The YAML file fills the node's private namespace
-  (~detector/fast_threshold, ...); the frame and tf arguments below override it.
+  (~detector/fast_threshold, ...); the frame and tf arguments below override it. With
+  use_imu:=true the odometry also subscribes ~imu (remapped to $(arg imu)) for the gyro-aided
+  motion prediction.
 
   Raw cameras (a driver's image_raw + camera_info with the calibration D, K, R, P):
 
@@ -44,6 +46,10 @@
   <arg name="standalone" default="false"
        doc="run stereo_odometry_node instead of the nodelet (with rectify the rectifiers still need a manager)"/>
   <arg name="output" default="screen" doc="log output of the odometry: screen or log"/>
+  <!-- use_imu:=true adds the gyro ($(arg imu), sensor_msgs/Imu) to the motion prediction. -->
+  <arg name="use_imu" default="false"
+       doc="gyro-aided motion prediction: sets imu/enabled and subscribes ~imu (sensor_msgs/Imu); the IMU's mounting comes from tf"/>
+  <arg name="imu" default="/imu/data" doc="the IMU topic (remapped to the odometry's ~imu)"/>
 
   <!-- A manager is needed by the odometry nodelet and by the rectifiers, also beside the node. -->
   <arg name="needs_manager" value="$(eval not standalone or rectify)"/>
@@ -61,6 +67,7 @@
     <param name="invert_tf" value="$(arg invert_tf)"/>
     <param name="approximate_sync" value="$(arg approximate_sync)"/>
     <param name="images_rectified_upstream" value="$(arg rectify)"/>
+    <param name="imu/enabled" value="$(arg use_imu)"/>
   </group>
 
   <node if="$(arg own_manager)" pkg="nodelet" type="nodelet" name="stereo_odometry_manager" args="manager"
@@ -88,6 +95,7 @@
     <remap from="right/image_rect" to="$(arg right_ns)/$(arg image)"/>
     <remap from="left/camera_info" to="$(arg left_ns)/camera_info"/>
     <remap from="right/camera_info" to="$(arg right_ns)/camera_info"/>
+    <remap from="$(arg node_name)/imu" to="$(arg imu)"/>
   </node>
 
   <node if="$(arg standalone)" pkg="msd_vo" type="stereo_odometry_node" name="$(arg node_name)"
@@ -96,6 +104,7 @@
     <remap from="right/image_rect" to="$(arg right_ns)/$(arg image)"/>
     <remap from="left/camera_info" to="$(arg left_ns)/camera_info"/>
     <remap from="right/camera_info" to="$(arg right_ns)/camera_info"/>
+    <remap from="$(arg node_name)/imu" to="$(arg imu)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="$(anon rviz)"

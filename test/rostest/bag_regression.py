@@ -21,7 +21,7 @@ Checks: dropped frames <= ~max_dropped; |translational error - ~expected_transla
 error <= (1 + ~reference_error_tolerance) x reference error (relative, one-sided: not worse than the
 reference by more than that fraction);
 error >= ~min_translation_error [%]; a WARN or worse on /rosout contains ~expected_warning; no
-/rosout message contains ~forbidden_warning.
+/rosout message contains ~forbidden_warning; the ~expected_prediction check below.
 A negative expected error, max_dropped, tolerance or minimum switches that check off (measurement
 runs), as does an empty text.
 
@@ -29,6 +29,10 @@ Inputs: the bag's images are ~stereo/left/~input_image and ~stereo/right/~input_
 (image_rect by default; image_raw for a bag of raw images, which kitti_to_bag writes for a folder
 with camera_info_0.yaml and camera_info_1.yaml); the test waits until someone subscribes to them
 and to the camera_info topics before playing.
+
+IMU: with ~expected_prediction (e.g. "imu") every frame after the second must have used that
+motion prediction (~info); ~offline_args are added to the offline runner's command line on the
+bag's sequence (e.g. "--set imu/enabled=true").
 """
 
 import json
@@ -301,10 +305,10 @@ class BagRegression(unittest.TestCase):
                                     "evaluate_odometry", 120))
 
         # 5. The offline runner on the same frames and parameters (and on the reference sequence).
-        def offline_run(sequence_dir, name):
+        def offline_run(sequence_dir, name, extra_args=()):
             poses = os.path.join(work, name + ".txt")
             run([program("kitti_odometry"), sequence_dir, "--output", poses, "--config", config, "--quiet"]
-                + frame_args, "kitti_odometry (%s)" % name, 600)
+                + frame_args + list(extra_args), "kitti_odometry (%s)" % name, 600)
             truth = os.path.join(work, name + "_ground_truth.txt")
             truth_lines = open(os.path.join(sequence_dir, "poses.txt")).read().split("\n")
             odometry_to_kitti.write_atomically(truth, [line for line in truth_lines if line.strip()]
@@ -312,7 +316,7 @@ class BagRegression(unittest.TestCase):
             return poses, json.loads(run([program("evaluate_odometry"), truth, poses, "--json"],
                                          "evaluate_odometry (%s)" % name, 120))
 
-        offline, offline_evaluation = offline_run(sequence, "offline")
+        offline, offline_evaluation = offline_run(sequence, "offline", p("offline_args", "").split())
         reference_args = p("reference_synthetic_args", "")
         reference_evaluation = None
         if reference_args:
@@ -358,6 +362,11 @@ class BagRegression(unittest.TestCase):
             results["info_wrapper_ms_mean"] = mean([i.wrapper_ms for i in infos])
             # sim-time latency: stamp to publish in bag seconds; / rate gives wall time (10 ms /clock steps)
             results["info_latency_ms_mean_wall"] = mean([i.latency_ms for i in infos]) / rate
+            # The motion prediction of each frame after the first two (the first knows no motion).
+            results["info_predictions"] = {}
+            for i in sorted(infos, key=lambda m: m.header.stamp.to_nsec())[2:]:
+                kind = getattr(i, "prediction", "")
+                results["info_predictions"][kind] = results["info_predictions"].get(kind, 0) + 1
         shown = dict((k, v) for k, v in results.items() if k != "log")
         shown["log_messages"] = len(log)
         rospy.loginfo("bag regression results: %s", json.dumps(shown, indent=1, sort_keys=True))
@@ -399,6 +408,14 @@ class BagRegression(unittest.TestCase):
         offline = self.results["offline_translation_error_percent"]
         self.assertLessEqual(abs(online - offline), tolerance,
                              "through ROS %.4f %%, offline %.4f %%" % (online, offline))
+
+    def test_motion_prediction(self):
+        expected = rospy.get_param("~expected_prediction", "")
+        if not expected:
+            self.skipTest("no ~expected_prediction given")
+        predictions = self.results.get("info_predictions", {})
+        self.assertEqual(set(predictions), {expected},
+                         "every frame after the second should be predicted by %s: %s" % (expected, predictions))
 
     def test_same_trajectory_as_offline_runner(self):
         if not rospy.get_param("~compare_poses", True):
