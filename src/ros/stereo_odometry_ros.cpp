@@ -25,6 +25,9 @@ using Clock = std::chrono::steady_clock;
 constexpr double kThrottle = 5.0;  // [s] between repeated per-frame messages
 // IMU messages queued between two stereo sets at most (5 s at 200 Hz): beyond, the oldest go.
 constexpr std::size_t kMaxQueuedImu = 1000;
+// [s] between the checks of an image input that has a publisher but has delivered nothing yet
+// (StereoOdometryRos::recheckInputs).
+constexpr double kInputRecheckPeriod = 2.0;
 
 double millisecondsSince(Clock::time_point start)
 {
@@ -152,8 +155,14 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
   right_sub_.subscribe(it_, "right/image_rect", queue, hints);
   left_info_sub_.subscribe(nh_, "left/camera_info", queue);
   right_info_sub_.subscribe(nh_, "right/camera_info", queue);
-  left_sub_.registerCallback([this](const sensor_msgs::ImageConstPtr&) { ++left_count_; });
-  right_sub_.registerCallback([this](const sensor_msgs::ImageConstPtr&) { ++right_count_; });
+  left_sub_.registerCallback([this](const sensor_msgs::ImageConstPtr&) {
+    ++left_count_;
+    left_delivered_ = true;
+  });
+  right_sub_.registerCallback([this](const sensor_msgs::ImageConstPtr&) {
+    ++right_count_;
+    right_delivered_ = true;
+  });
   left_info_sub_.registerCallback([this](const sensor_msgs::CameraInfoConstPtr&) { ++left_info_count_; });
   right_info_sub_.registerCallback([this](const sensor_msgs::CameraInfoConstPtr&) { ++right_info_count_; });
   if (ros_params_.approximate_sync)
@@ -171,6 +180,8 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
   }
   sync_timer_ =
       nh_.createWallTimer(ros::WallDuration(ros_params_.sync_check_period), &StereoOdometryRos::checkSync, this);
+  input_recheck_timer_ =
+      nh_.createWallTimer(ros::WallDuration(kInputRecheckPeriod), &StereoOdometryRos::recheckInputs, this);
 
 
   ROS_INFO_NAMED(name_, "waiting for %s synchronised stereo sets on %s, %s, %s, %s",
@@ -182,6 +193,7 @@ StereoOdometryRos::~StereoOdometryRos()
 {
   // Stop the inputs first: a callback running on another thread must not see half-destroyed members.
   sync_timer_.stop();
+  input_recheck_timer_.stop();
   diagnostics_timer_.stop();
   left_sub_.unsubscribe();
   right_sub_.unsubscribe();
@@ -638,6 +650,37 @@ void StereoOdometryRos::checkSync(const ros::WallTimerEvent&)
                      ? "Check that all 4 topics are published and their stamps are close (queue_size may be too small)."
                      : "ExactTime synchronisation needs equal stamps on all 4 topics; if they differ slightly, set "
                        "approximate_sync:=true.");
+}
+
+void StereoOdometryRos::recheckInputs(const ros::WallTimerEvent&)
+{
+  // A lazy publisher (image_proc/rectify, most drivers' nodelets) subscribes its own input only
+  // in its connect callback. nodelet 1.10.0 (Debian 11) pauses a nodelet's callback queue while
+  // its onInit runs and drops what is queued meanwhile: a rectifier loaded into this manager
+  // after the odometry subscribed never hears of that subscriber and never subscribes image_raw
+  // (nodelet 1.10.1 fixed it). Subscribing again makes the publisher's connect callback run now.
+  // Once per publisher count of an input that has a publisher but has not delivered an image.
+  const auto recheck = [this](image_transport::SubscriberFilter& input, const std::atomic<bool>& delivered,
+                              std::uint32_t& resubscribed_at) {
+    if (delivered)
+      return;
+    const std::uint32_t publishers = input.getNumPublishers();
+    if (publishers == 0 || publishers == resubscribed_at)
+      return;
+    resubscribed_at = publishers;
+    const std::string topic = input.getTopic();
+    ROS_INFO_NAMED(name_,
+                   "%s has %u publisher(s) but no image came in %.3g s: subscribing again (a lazy publisher in the "
+                   "same nodelet manager may have missed the subscription)",
+                   topic.c_str(), publishers, kInputRecheckPeriod);
+    input.unsubscribe();
+    input.subscribe(it_, topic, ros_params_.queue_size,
+                    image_transport::TransportHints("raw", ros::TransportHints(), private_nh_));
+  };
+  recheck(left_sub_, left_delivered_, left_resubscribed_at_);
+  recheck(right_sub_, right_delivered_, right_resubscribed_at_);
+  if (left_delivered_ && right_delivered_)
+    input_recheck_timer_.stop();
 }
 
 void StereoOdometryRos::countDropped(const sensor_msgs::ImageConstPtr&, const sensor_msgs::CameraInfoConstPtr&,
