@@ -279,6 +279,10 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(diagnostics_test test/rostest/diagnostics_nodelet.test test/rostest/diagnostics_test.cpp)
   target_link_libraries(diagnostics_test msd_vo_ros msd_vo_dataset)
   add_dependencies(diagnostics_test msd_vo_nodelet)
+  # an image publisher that missed the first subscription: the nodelet subscribes again (Debian 11)
+  add_rostest_gtest(lazy_input_test test/rostest/lazy_input_nodelet.test test/rostest/lazy_input_test.cpp)
+  target_link_libraries(lazy_input_test msd_vo_ros msd_vo_dataset)
+  add_dependencies(lazy_input_test msd_vo_nodelet)
 endif()
 # <<< ros
 
