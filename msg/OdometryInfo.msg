@@ -17,6 +17,17 @@ string prediction_reason   # why not "imu", e.g. "imu/enabled is false", "the gy
                            # before the frame ..."; with "imu": a note on bridged samples, or empty
 float64[3] gyro_bias       # gyro bias estimate, IMU frame [rad/s]
 
+# Sliding window (window/window_size > 1) and feature tracks
+string window_status       # "off" (window_size 1, or the frame was not tracked), "refined", "not_keyframe",
+                           # or the fallback that kept the frame-to-frame estimate (see window_reason)
+string window_reason       # why the window kept the frame-to-frame estimate (empty otherwise)
+int32 window_keyframes     # keyframes in the solved window
+int32 window_points        # points in the solved window
+int32 window_iterations    # solver iterations
+float64 track_age_mean     # mean track age of the inliers: frames a feature was matched through, this one
+                           # included (2: seen in the reference frame and now)
+float64 track_age_median   # median track age of the inliers
+
 # Counts per pipeline step
 int32 corners_left       # FAST corners kept in the left image
 int32 corners_right      # FAST corners kept in the right image

@@ -124,14 +124,16 @@ KittiMetricResult computeKittiMetric(const std::vector<Eigen::Isometry3d>& groun
       // spacing (5 % on 13 m at 10 Hz), so there the divisor is the distance actually covered:
       // a trajectory scaled by 1 % then scores 1 %.
       const double divisor = result.rule == SegmentRule::ShortSequence ? segment.path_length : lengths[k];
-      segment.translation_error = error.translation().norm() / divisor;
-      segment.rotation_error = rotationAngle(error.linear()) / divisor;
+      const double translation_error = error.translation().norm();  // [m]
+      const double rotation_error = rotationAngle(error.linear());  // [rad]
+      segment.translation_error = translation_error / divisor;
+      segment.rotation_error = rotation_error / divisor;
       result.segments.push_back(segment);
       sum_translation[k] += segment.translation_error;
       sum_rotation[k] += segment.rotation_error;
       sum_path[k] += segment.path_length;
-      total_translation_nominal += error.translation().norm() / lengths[k];
-      total_rotation_nominal += rotationAngle(error.linear()) / lengths[k];
+      total_translation_nominal += translation_error / lengths[k];
+      total_rotation_nominal += rotation_error / lengths[k];
       ++result.per_length[k].segment_count;
     }
   }

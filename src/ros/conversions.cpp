@@ -350,6 +350,13 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.prediction_reason = result.prediction_reason;
   for (int k = 0; k < 3; ++k)
     info.gyro_bias[k] = result.gyro_bias[k];
+  info.window_status = toString(result.window_status);
+  info.window_reason = result.window_reason;
+  info.window_keyframes = result.window_keyframes;
+  info.window_points = result.window_points;
+  info.window_iterations = result.window_iterations;
+  info.track_age_mean = result.track_age_mean;
+  info.track_age_median = result.track_age_median;
   info.corners_left = result.counts.corners_left;
   info.corners_right = result.counts.corners_right;
   info.stereo_matches = result.counts.stereo_matches;

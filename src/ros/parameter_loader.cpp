@@ -218,6 +218,20 @@ private:
   TypedReader& reader_;
 };
 
+/// The ~diagnostics/ parameters by name (without the section): the one list that loading, the
+/// unknown-name check and the printout walk. @p Params is DiagnosticsParams, const or not.
+template <typename Params, typename Visit>
+void forEachDiagnosticsParameter(Params& d, Visit&& visit)
+{
+  visit("period", d.period);
+  visit("min_rate", d.min_rate);
+  visit("max_rate", d.max_rate);
+  visit("time_budget_ms", d.time_budget_ms);
+  visit("window", d.window);
+  visit("error_after", d.error_after);
+  visit("stale_after", d.stale_after);
+}
+
 }  // namespace
 
 std::string RosWrapperParams::validate() const
@@ -275,16 +289,11 @@ ParameterReport loadParameters(const ros::NodeHandle& private_nh, StereoOdometry
   reader.read("mono16_max", wrapper.mono16_max);
   reader.read("images_rectified_upstream", wrapper.images_rectified_upstream);
   reader.read("sync_check_period", wrapper.sync_check_period);
-  DiagnosticsParams& diagnostics = wrapper.diagnostics;
-  reader.read("diagnostics/period", diagnostics.period);
-  reader.read("diagnostics/min_rate", diagnostics.min_rate);
-  reader.read("diagnostics/max_rate", diagnostics.max_rate);
-  reader.read("diagnostics/time_budget_ms", diagnostics.time_budget_ms);
-  reader.read("diagnostics/window", diagnostics.window);
-  reader.read("diagnostics/error_after", diagnostics.error_after);
-  reader.read("diagnostics/stale_after", diagnostics.stale_after);
-  const std::set<std::string> diagnostics_names = { "period",      "min_rate",    "max_rate",   "time_budget_ms",
-                                                    "window",      "error_after", "stale_after" };
+  std::set<std::string> diagnostics_names;
+  forEachDiagnosticsParameter(wrapper.diagnostics, [&](const std::string& name, auto& value) {
+    reader.read("diagnostics/" + name, value);
+    diagnostics_names.insert(name);
+  });
   for (const std::string& member : reader.members("diagnostics"))
   {
     if (diagnostics_names.count(member) == 0)
@@ -319,14 +328,10 @@ std::string formatParameters(const RosWrapperParams& p)
       << "tf_timeout: " << p.tf_timeout << "\n"
       << "mono16_max: " << p.mono16_max << "\n"
       << "images_rectified_upstream: " << (p.images_rectified_upstream ? "true" : "false") << "\n"
-      << "sync_check_period: " << p.sync_check_period << "\n"
-      << "diagnostics/period: " << p.diagnostics.period << "\n"
-      << "diagnostics/min_rate: " << p.diagnostics.min_rate << "\n"
-      << "diagnostics/max_rate: " << p.diagnostics.max_rate << "\n"
-      << "diagnostics/time_budget_ms: " << p.diagnostics.time_budget_ms << "\n"
-      << "diagnostics/window: " << p.diagnostics.window << "\n"
-      << "diagnostics/error_after: " << p.diagnostics.error_after << "\n"
-      << "diagnostics/stale_after: " << p.diagnostics.stale_after << "\n";
+      << "sync_check_period: " << p.sync_check_period << "\n";
+  forEachDiagnosticsParameter(p.diagnostics, [&](const std::string& name, const auto& value) {
+    out << "diagnostics/" << name << ": " << value << "\n";
+  });
   return out.str();
 }
 

@@ -498,6 +498,29 @@ TEST(Conversions, InfoMessageSaysWhichMotionPredictionAndWhyNotTheImu)
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).prediction, "none");
 }
 
+TEST(Conversions, InfoMessageCarriesTheWindowAndTheTrackAges)
+{
+  std_msgs::Header header;
+  msd_vo::FrameResult result;
+  result.status = msd_vo::TrackingStatus::Ok;
+  result.window_status = msd_vo::WindowStatus::TooLargeCorrection;
+  result.window_reason = "the refinement moved the newest keyframe by 0.7 m";
+  result.window_keyframes = 8;
+  result.window_points = 412;
+  result.window_iterations = 6;
+  result.track_age_mean = 3.25;
+  result.track_age_median = 3.0;
+  const msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
+  EXPECT_EQ(info.window_status, "too_large_correction");
+  EXPECT_EQ(info.window_reason, "the refinement moved the newest keyframe by 0.7 m");
+  EXPECT_EQ(info.window_keyframes, 8);
+  EXPECT_EQ(info.window_points, 412);
+  EXPECT_EQ(info.window_iterations, 6);
+  EXPECT_DOUBLE_EQ(info.track_age_mean, 3.25);
+  EXPECT_DOUBLE_EQ(info.track_age_median, 3.0);
+  EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).window_status, "off");
+}
+
 
 TEST(RosWrapperParams, DefaultsAreValid)
 {

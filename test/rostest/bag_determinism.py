@@ -32,7 +32,7 @@ import rosgraph
 import rospy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bag_regression import header_stamp, program, run  # noqa: E402  (the same helpers as the bag tests)
+from bag_regression import header_stamp, play_command, program, run  # noqa: E402  (the same helpers as the bag tests)
 
 PKG = "msd_vo"
 
@@ -143,11 +143,7 @@ class BagDeterminism(unittest.TestCase):
                 cls.collector.play = play
             log = os.path.join(work, "play%d.log" % play)
             with open(log, "w") as out:
-                # As in bag_regression.py: only the inputs, held until each has a connected
-                # subscriber, then time for the other instances' connections.
-                player = subprocess.Popen([program("play", "rosbag"), "--quiet", "--clock", "--wait-for-subscribers",
-                                           "-d", "1.5", "-r", str(rate), bag, "--topics"] + inputs +
-                                          ["/tf_static", "__name:=bag_determinism_player"],
+                player = subprocess.Popen(play_command(bag, rate, inputs + ["/tf_static"], "bag_determinism_player"),
                                           stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
                 try:
                     player.wait(timeout=600)

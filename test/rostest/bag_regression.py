@@ -85,6 +85,16 @@ def run(command, what, timeout):
     return result.stdout
 
 
+def play_command(bag, rate, topics, node_name):
+    """rosbag play of only @p topics (the inputs the odometry reads and /tf_static, not the ground
+    truth), so that --wait-for-subscribers holds the first message until every topic has a
+    connected subscriber; -d then gives the other subscribers (the node's connection to a topic that
+    a recorder of the test also reads) time to connect, or the first frames go out before the node
+    listens: on a loaded machine connecting took more than 0.5 s."""
+    return [program("play", "rosbag"), "--quiet", "--clock", "--wait-for-subscribers", "-d", "1.5", "-r", str(rate),
+            bag, "--topics"] + list(topics) + ["__name:=" + node_name]
+
+
 def header_stamp(message):
     """Stamp [ns] of a serialised message that starts with a std_msgs/Header (seq, secs, nsecs).
 
@@ -257,17 +267,10 @@ class BagRegression(unittest.TestCase):
             time.sleep(0.2)
         time.sleep(0.5)  # our own image subscriber connects asynchronously
 
-        # 3. Play. The node must keep up: every image it misses is a dropped frame.
+        # 3. Play (play_command). The node must keep up: every image it misses is a dropped frame.
         play_started = time.monotonic()
-        # Only what the odometry reads (not the ground truth), so that --wait-for-subscribers can
-        # hold the first message until every topic has a connected subscriber; -d then gives the
-        # other subscribers (the node's connection to a topic our own recorder also reads) time
-        # to connect, or the first frames go out before the node listens: on a loaded machine
-        # connecting took more than 0.5 s.
         played = inputs + ["/tf_static"] + p("extra_topics", "").split()
-        play = cls.start("play", [program("play", "rosbag"), "--quiet", "--clock", "--wait-for-subscribers",
-                                  "-d", "1.5", "-r", str(rate), bag, "--topics"] + played + [
-                          "__name:=bag_regression_player"])
+        play = cls.start("play", play_command(bag, rate, played, "bag_regression_player"))
         try:
             play.wait(timeout=600)
         except subprocess.TimeoutExpired:

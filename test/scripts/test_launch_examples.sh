@@ -4,12 +4,8 @@
 # (msd_vo without tf, the EKF owning odom -> base_link, msd_vo's twist fused, its pose not).
 # robot_localization itself is not needed: --dump-params starts no node. Exit 77 without roslaunch.
 set -euo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+source "$(dirname "${BASH_SOURCE[0]}")/launch_checks.sh"
 example="${root}/launch/examples/ekf_fusion.launch"
-if ! command -v roslaunch >/dev/null 2>&1; then
-  echo "SKIP: roslaunch is not on PATH"
-  exit 77
-fi
 
 if ! params=$(roslaunch --dump-params "${example}" 2>&1); then
   echo "FAIL: roslaunch cannot load ${example}: ${params}"
@@ -19,16 +15,8 @@ fi
 flat=$(printf '%s\n' "${params}" | awk '/^[^ -]/ { if (key != "") print key line; key = $0; line = ""; next }
                                         { gsub(/^ *- */, ""); line = line " " $0 }
                                         END { if (key != "") print key line }')
-status=0
-expect() {  # expect KEY VALUE
-  local got
-  got=$(printf '%s\n' "${flat}" | sed -n "s|^$1: *||p" | tr -s ' ')
-  if [ "${got}" = "$2" ]; then
-    echo "ok: $1 = $2"
-  else
-    echo "FAIL: $1 is '${got}', the fusion guide says '$2'"
-    status=1
-  fi
+expect() {  # expect KEY VALUE (what the fusion guide says)
+  check "$1 = $2" "$(printf '%s\n' "${flat}" | sed -n "s|^$1: *||p" | tr -s ' ')" "$2"
 }
 expect /stereo_odometry/publish_tf false
 expect /ekf_odom/publish_tf true
