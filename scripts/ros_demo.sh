@@ -17,6 +17,8 @@ Options:
   --kitti DIR     a KITTI odometry folder (image_0/, image_1/, calib.txt, times.txt, optional
                   poses.txt) instead of the synthetic sequence; evaluated when it has poses.txt
   --frames N      frames to use (default: the synthetic default, 300; a KITTI folder: all)
+  --scenario NAME the synthetic drive of make_synthetic_sequence --scenario NAME (street, the
+                  default; fast_turns, handheld, turns, highway: make_synthetic_sequence --help)
   --rate R        playback speed factor of rosbag play (default 1)
   --output DIR    where everything goes (default: $MSD_VO_WS/ros_demo)
   --plot PNG      top view of ground truth and estimate (default: OUTPUT/trajectory.png)
@@ -37,11 +39,12 @@ EOF
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${MSD_VO_WS:-${ROOT}/build_ws}"
-kitti="" frames="" rate="1" output="" plot="" standalone="false" rviz="false" screenshot=""
+kitti="" frames="" scenario="" rate="1" output="" plot="" standalone="false" rviz="false" screenshot=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --kitti) kitti="${2:?--kitti needs a folder}"; shift 2 ;;
     --frames) frames="${2:?--frames needs a number}"; shift 2 ;;
+    --scenario) scenario="${2:?--scenario needs a name}"; shift 2 ;;
     --rate) rate="${2:?--rate needs a factor}"; shift 2 ;;
     --output) output="${2:?--output needs a folder}"; shift 2 ;;
     --plot) plot="${2:?--plot needs a file name}"; shift 2 ;;
@@ -52,6 +55,12 @@ while [ $# -gt 0 ]; do
     *) echo "error: unknown argument '$1' (see scripts/ros_demo.sh --help)" >&2; exit 2 ;;
   esac
 done
+if [ -n "${kitti}" ] && [ -n "${scenario}" ]; then
+  echo "error: --scenario is for the synthetic drive, not with --kitti" >&2; exit 2
+fi
+if [ -n "${scenario}" ] && ! [[ "${scenario}" =~ ^[a-z_]+$ ]]; then
+  echo "error: --scenario takes a name such as turns, got '${scenario}'" >&2; exit 2
+fi
 if [ -n "${frames}" ] && ! [[ "${frames}" =~ ^[1-9][0-9]*$ ]]; then
   echo "error: --frames must be a positive whole number, got '${frames}'" >&2; exit 2
 fi
@@ -147,7 +156,8 @@ if [ -n "${kitti}" ]; then
 else
   sequence="${output}/sequence"
   say "1/6 rendering the synthetic sequence into ${sequence}"
-  "${bin}/make_synthetic_sequence" "${sequence}" --force ${frames:+--frames "${frames}"}
+  "${bin}/make_synthetic_sequence" "${sequence}" --force ${frames:+--frames "${frames}"} \
+    ${scenario:+--scenario "${scenario}"}
 fi
 
 # --- 2. the bag ---------------------------------------------------------------------------------

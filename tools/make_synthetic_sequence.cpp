@@ -222,6 +222,7 @@ static int run(int argc, char** argv)
               << scenarioList() << "(see make_synthetic_sequence --help)\n";
     return 2;
   }
+  options = msd_vo::applyScenario(scenario, options);  // e.g. the highway's open roadside
   if (!options.imu.enabled && (!vm["imu-rate"].defaulted() || !vm["gyro-noise"].defaulted() ||
                                !vm["gyro-bias"].defaulted() || !vm["gyro-bias-walk"].defaulted() ||
                                !vm["accel-noise"].defaulted() || !vm["accel-bias"].defaulted() ||

@@ -80,6 +80,45 @@ SyntheticTrajectory makeHandheld(const SyntheticSequenceOptions& options)
   return plannedTrajectory(options, p);
 }
 
+SyntheticTrajectory makeTurns(const SyntheticSequenceOptions& options)
+{
+  // A car in a grid of streets: straights at 10 m/s, slowing to 4 m/s for each 90 deg turn at an
+  // intersection, taken in 2.8 s (peak yaw rate 1.875 * 90 / 2.8 = 60 deg/s).
+  PlannedMotionParams p;
+  p.cruise_speed = 10.0;
+  p.turn_speed = 4.0;
+  p.turn_duration = 2.8;
+  p.speed_change_duration = 2.5;
+  p.min_straight = 2.0;
+  p.max_straight = 5.0;
+  return plannedTrajectory(options, p);
+}
+
+SyntheticTrajectory makeHighway(const SyntheticSequenceOptions& options)
+{
+  // 27 m/s (97 km/h) on straights of 25-40 s (0.7-1.1 km), slowing to 12 m/s for a 90 deg turn
+  // onto the next road in 4 s (an exit; peak yaw rate 42 deg/s). A wider curve would leave the
+  // town's street grid.
+  PlannedMotionParams p;
+  p.cruise_speed = 27.0;
+  p.turn_speed = 12.0;
+  p.turn_duration = 4.0;
+  p.speed_change_duration = 5.0;
+  p.min_straight = 25.0;
+  p.max_straight = 40.0;
+  return plannedTrajectory(options, p);
+}
+
+void openRoadside(SyntheticSequenceOptions& options)
+{
+  // A highway's roadside: a wide road, no parked cars, buildings far back (sparse near structure,
+  // most of the view is the far field).
+  options.town.road_half_width = 11.0;
+  options.town.parked_car_probability = 0.0;
+  options.town.sidewalk_width = 8.0;
+  options.town.max_setback = 25.0;
+}
+
 }  // namespace
 
 const std::vector<SyntheticScenario>& syntheticScenarios()
@@ -91,6 +130,10 @@ const std::vector<SyntheticScenario>& syntheticScenarios()
       &makeFastTurns },
     { "handheld", "a walker at 1.4 m/s with a hand-held rig: shake of 2-3 deg at 0.8-3 Hz, bounce and sway",
       &makeHandheld },
+    { "turns", "a car in a street grid: 10 m/s, 90 deg turns at intersections at 4 m/s (peak yaw rate 60 deg/s)",
+      &makeTurns },
+    { "highway", "27 m/s on a wide road with an open roadside (no parked cars, buildings 8-33 m back), 0.7-1.1 km straights",
+      &makeHighway, &openRoadside },
   };
   return table;
 }
@@ -105,7 +148,10 @@ const SyntheticScenario* findSyntheticScenario(const std::string& name)
   return nullptr;
 }
 
-SyntheticTrajectory makeScenarioTrajectory(const std::string& name, const SyntheticSequenceOptions& options)
+namespace
+{
+
+const SyntheticScenario& scenarioNamed(const std::string& name)
 {
   const SyntheticScenario* scenario = findSyntheticScenario(name);
   if (!scenario)
@@ -115,7 +161,22 @@ SyntheticTrajectory makeScenarioTrajectory(const std::string& name, const Synthe
       known += (known.empty() ? "" : ", ") + s.name;
     throw std::invalid_argument("unknown scenario '" + name + "' (known: " + known + ")");
   }
-  return scenario->make(options);
+  return *scenario;
+}
+
+}  // namespace
+
+SyntheticSequenceOptions applyScenario(const std::string& name, SyntheticSequenceOptions options)
+{
+  const SyntheticScenario& scenario = scenarioNamed(name);
+  if (scenario.adjust)
+    scenario.adjust(options);
+  return options;
+}
+
+SyntheticTrajectory makeScenarioTrajectory(const std::string& name, const SyntheticSequenceOptions& options)
+{
+  return scenarioNamed(name).make(options);
 }
 
 }  // namespace msd_vo

@@ -113,7 +113,8 @@ TEST_P(ScenarioMotion, ExactGyroIntegratesToTheFrameRotations)
   EXPECT_LT(worst, 5e-5) << GetParam() << ": largest frame rotation " << largest / kDeg << " deg";
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioMotion, ::testing::Values("street", "fast_turns", "handheld"));
+INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioMotion,
+                         ::testing::Values("street", "fast_turns", "handheld", "turns", "highway"));
 
 TEST(SyntheticImu, ScenariosTurnAsTheySay)
 {
@@ -128,10 +129,13 @@ TEST(SyntheticImu, ScenariosTurnAsTheySay)
   EXPECT_LT(peak("street", 2), 40.0);
   EXPECT_GT(peak("handheld", 0), 20.0);  // roll shake
   EXPECT_GT(peak("handheld", 1), 30.0);  // pitch shake
-  EXPECT_THROW(makeScenarioTrajectory("highway", smallOptions(10)), std::invalid_argument);
+  EXPECT_GT(peak("turns", 2), 55.0);     // 60 deg/s at an intersection
+  EXPECT_LT(peak("turns", 2), 65.0);
+  EXPECT_LT(peak("highway", 2), 45.0);   // an exit in 4 s
+  EXPECT_THROW(makeScenarioTrajectory("motorway", smallOptions(10)), std::invalid_argument);
   try
   {
-    makeScenarioTrajectory("highway", smallOptions(10));
+    makeScenarioTrajectory("motorway", smallOptions(10));
   }
   catch (const std::invalid_argument& e)
   {
@@ -139,6 +143,22 @@ TEST(SyntheticImu, ScenariosTurnAsTheySay)
   }
   ASSERT_NE(findSyntheticScenario("street"), nullptr);
   EXPECT_EQ(syntheticScenarios().front().name, "street");
+}
+
+TEST(SyntheticImu, HighwayHasItsOpenRoadsideAndTheOthersKeepTheTown)
+{
+  const SyntheticSequenceOptions defaults;
+  const SyntheticSequenceOptions highway = applyScenario("highway", defaults);
+  EXPECT_EQ(highway.town.parked_car_probability, 0.0);
+  EXPECT_GT(highway.town.max_setback, defaults.town.max_setback);
+  EXPECT_GT(highway.town.road_half_width, defaults.town.road_half_width);
+  for (const char* name : { "street", "fast_turns", "handheld", "turns" })
+  {
+    const SyntheticSequenceOptions o = applyScenario(name, defaults);
+    EXPECT_EQ(o.town.parked_car_probability, defaults.town.parked_car_probability) << name;
+    EXPECT_EQ(o.town.max_setback, defaults.town.max_setback) << name;
+  }
+  EXPECT_THROW(applyScenario("motorway", defaults), std::invalid_argument);
 }
 
 TEST(SyntheticImu, AtRestTheGyroReadsZeroAndTheAccelerometerGravity)
