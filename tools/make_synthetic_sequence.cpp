@@ -305,7 +305,10 @@ static int run(int argc, char** argv)
       }
       if (options.photometric.enabled)
       {
-        std::printf("  photometric  noise %.2f grey levels, blur %.2f px, gain +-%.1f %%\n", noise, blur, 100.0 * gain);
+        std::printf("  photometric  noise %.2f grey levels, blur %.2f px, gain +-%.1f %%", noise, blur, 100.0 * gain);
+        if (options.photometric.exposure_step > 0.0)
+          std::printf(", exposure steps of +-%.0f %%", 100.0 * options.photometric.exposure_step);
+        std::printf("\n");
       }
       else
       {

@@ -352,9 +352,10 @@ std::string SyntheticSequenceOptions::validate() const
     why << "baseline must be at most 2 m so both cameras stay in the lane (got " << camera.baseline << " m)";
   }
   else if (!(photometric.noise_sigma >= 0.0) || !(photometric.blur_sigma >= 0.0) ||
-           !(photometric.gain_variation >= 0.0 && photometric.gain_variation <= 0.5))
+           !(photometric.gain_variation >= 0.0 && photometric.gain_variation <= 0.5) ||
+           !(photometric.exposure_step >= 0.0 && photometric.exposure_step <= 0.5))
   {
-    why << "photometric noise and blur must be >= 0 and gain_variation in 0..0.5";
+    why << "photometric noise and blur must be >= 0, gain_variation and exposure_step in 0..0.5";
   }
   else if (!(t.min_cruise_speed > 0.0 && t.min_cruise_speed <= t.max_cruise_speed && t.max_cruise_speed <= 40.0) ||
            !(t.turn_speed > 1.0) || !(t.initial_speed >= 0.0) || !(t.acceleration > 0.0) ||
@@ -659,7 +660,7 @@ SyntheticWorld makeSyntheticWorld(const SyntheticSequenceOptions& options, const
   return world;
 }
 
-cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, std::uint32_t seed)
+cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, std::uint32_t seed, double exposure)
 {
   if (ideal.type() != CV_32FC1)
   {
@@ -672,7 +673,7 @@ cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, 
     return out;
   }
   SeededRandom random(seed);
-  const double gain = 1.0 + random.uniform(-params.gain_variation, params.gain_variation);
+  const double gain = (1.0 + random.uniform(-params.gain_variation, params.gain_variation)) * exposure;
   cv::Mat work;
   ideal.convertTo(work, CV_32F, gain);
   if (params.blur_sigma > 0.0)
@@ -692,6 +693,17 @@ cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, 
   return out;
 }
 
+double frameExposure(const SyntheticSequenceOptions& options, std::size_t index)
+{
+  const PhotometricParams& p = options.photometric;
+  if (!p.enabled || p.exposure_step == 0.0)
+    return 1.0;
+  // Its own stream (camera 3): the gains and the noise stay those of the sequence without steps.
+  SeededRandom random(imageSeed(options.seed, index, 3U));
+  const double level = std::floor(random.uniform(0.0, 3.0));  // 0, 1 or 2
+  return 1.0 + p.exposure_step * (std::min(level, 2.0) - 1.0);
+}
+
 void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
                           const SyntheticTrajectory& trajectory, std::size_t index, cv::Mat& left, cv::Mat& right)
 {
@@ -702,10 +714,11 @@ void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOp
   const cv::Size size(options.width, options.height);
   const Eigen::Isometry3d& T_world_left = trajectory.T_world_left[index];
   const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(options.camera.baseline, 0.0, 0.0);
+  const double exposure = frameExposure(options, index);
   left = applyPhotometric(world.renderView(options.camera, T_world_left, size), options.photometric,
-                          imageSeed(options.seed, index, 0U));
+                          imageSeed(options.seed, index, 0U), exposure);
   right = applyPhotometric(world.renderView(options.camera, T_world_right, size), options.photometric,
-                           imageSeed(options.seed, index, 1U));
+                           imageSeed(options.seed, index, 1U), exposure);
 }
 
 void renderRawSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOptions& options,
@@ -724,7 +737,8 @@ void renderRawSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenc
   {
     const cv::Mat rendered = world.renderView(rig.renderCamera(i), *poses[i], rig.renderSize(i));
     *images[i] = applyPhotometric(rig.rawFromRendered(rendered, i), options.photometric,
-                                  imageSeed(options.seed, index, static_cast<std::uint32_t>(i)));
+                                  imageSeed(options.seed, index, static_cast<std::uint32_t>(i)),
+                                  frameExposure(options, index));
   }
 }
 

@@ -119,6 +119,13 @@ void openRoadside(SyntheticSequenceOptions& options)
   options.town.max_setback = 25.0;
 }
 
+void exposureSteps(SyntheticSequenceOptions& options)
+{
+  // The default street seen by a camera whose auto-exposure jumps: each frame 0.7, 1 or 1.3 times
+  // the nominal exposure.
+  options.photometric.exposure_step = 0.3;
+}
+
 }  // namespace
 
 const std::vector<SyntheticScenario>& syntheticScenarios()
@@ -134,6 +141,8 @@ const std::vector<SyntheticScenario>& syntheticScenarios()
       &makeTurns },
     { "highway", "27 m/s on a wide road with an open roadside (no parked cars, buildings 8-33 m back), 0.7-1.1 km straights",
       &makeHighway, &openRoadside },
+    { "exposure", "the default street with exposure steps: each frame 0.7, 1 or 1.3 times the nominal brightness",
+      &makeStreet, &exposureSteps },
   };
   return table;
 }

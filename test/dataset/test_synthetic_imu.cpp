@@ -14,9 +14,12 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -159,6 +162,42 @@ TEST(SyntheticImu, HighwayHasItsOpenRoadsideAndTheOthersKeepTheTown)
     EXPECT_EQ(o.town.max_setback, defaults.town.max_setback) << name;
   }
   EXPECT_THROW(applyScenario("motorway", defaults), std::invalid_argument);
+}
+
+TEST(SyntheticImu, ExposureScenarioStepsTheBrightnessOfTheStreet)
+{
+  SyntheticSequenceOptions defaults = smallOptions(30);
+  for (std::size_t i = 0; i < 30; ++i)
+    EXPECT_EQ(frameExposure(defaults, i), 1.0) << i;  // exactly: the default images stay byte-identical
+  const SyntheticSequenceOptions steps = applyScenario("exposure", defaults);
+  EXPECT_EQ(steps.photometric.exposure_step, 0.3);
+  std::map<double, int> seen;
+  for (std::size_t i = 0; i < 30; ++i)
+    ++seen[std::round(100.0 * frameExposure(steps, i)) / 100.0];
+  EXPECT_EQ(seen.size(), 3U);
+  EXPECT_GT(seen[0.7], 3);
+  EXPECT_GT(seen[1.0], 3);
+  EXPECT_GT(seen[1.3], 3);
+  // the drive is the street's, and the brightness of a rendered frame follows its exposure
+  const SyntheticTrajectory street = makeScenarioTrajectory("street", defaults);
+  const SyntheticTrajectory exposure = makeScenarioTrajectory("exposure", steps);
+  ASSERT_EQ(street.T_world_left.size(), exposure.T_world_left.size());
+  EXPECT_TRUE(street.T_world_left.back().isApprox(exposure.T_world_left.back(), 0.0));
+  const SyntheticWorld world = makeSyntheticWorld(defaults, street);
+  cv::Mat plain_left, plain_right, stepped_left, stepped_right;
+  for (std::size_t i = 0; i < 30; ++i)
+  {
+    if (std::abs(frameExposure(steps, i) - 1.3) > 1e-9)
+      continue;
+    renderSyntheticFrame(world, defaults, street, i, plain_left, plain_right);
+    renderSyntheticFrame(world, steps, street, i, stepped_left, stepped_right);
+    EXPECT_GT(cv::mean(stepped_left)[0], 1.15 * cv::mean(plain_left)[0]) << i;
+    EXPECT_GT(cv::mean(stepped_right)[0], 1.15 * cv::mean(plain_right)[0]) << i;
+    break;
+  }
+  SyntheticSequenceOptions bad = defaults;
+  bad.photometric.exposure_step = 0.6;
+  EXPECT_NE(bad.validate().find("exposure_step"), std::string::npos) << bad.validate();
 }
 
 TEST(SyntheticImu, AtRestTheGyroReadsZeroAndTheAccelerometerGravity)

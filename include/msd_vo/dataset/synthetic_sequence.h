@@ -27,6 +27,9 @@ struct PhotometricParams
   double noise_sigma = 1.0;     ///< Gaussian sensor noise [grey levels], >= 0
   double gain_variation = 0.03; ///< each image's gain is uniform in [1 - g, 1 + g], left and right independent, 0..0.5
   double blur_sigma = 0.4;      ///< Gaussian blur before the noise [px], 0: none
+  /// Exposure steps (an auto-exposure that jumps): each frame's exposure, the same in both
+  /// cameras, is 1 - s, 1 or 1 + s of the nominal, drawn per frame; 0..0.5, 0: none (no change at all)
+  double exposure_step = 0.0;
 };
 
 /// @brief Shape of the synthetic drive (street network, speed profile, camera motion).
@@ -120,9 +123,15 @@ SyntheticWorld makeSyntheticWorld(const SyntheticSequenceOptions& options, const
  * @param ideal CV_32FC1 image from SyntheticWorld::renderView [grey levels]
  * @param params the effects; disabled: only rounding and clamping
  * @param seed seed of this image's gain and noise
+ * @param exposure the frame's exposure factor (frameExposure), applied with the gain
  * @return CV_8UC1 image
  */
-cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, std::uint32_t seed);
+cv::Mat applyPhotometric(const cv::Mat& ideal, const PhotometricParams& params, std::uint32_t seed,
+                         double exposure = 1.0);
+
+/// @brief Exposure factor of frame @p index (PhotometricParams::exposure_step): exactly 1 without
+///        exposure steps or with the effects off.
+double frameExposure(const SyntheticSequenceOptions& options, std::size_t index);
 
 /**
  * @brief Renders stereo frame @p index with the photometric effects, as written by writeSyntheticSequence.
