@@ -25,9 +25,13 @@ using Clock = std::chrono::steady_clock;
 constexpr double kThrottle = 5.0;  // [s] between repeated per-frame messages
 // IMU messages queued between two stereo sets at most (5 s at 200 Hz): beyond, the oldest go.
 constexpr std::size_t kMaxQueuedImu = 1000;
-// [s] between the checks of an image input that has a publisher but has delivered nothing yet
-// (StereoOdometryRos::recheckInputs).
+// An image input that has a publisher but has delivered nothing yet is checked every
+// kInputRecheckPeriod [s] and subscribed again once it stayed so, with the same publishers, for
+// kSilentChecks checks in a row (StereoOdometryRos::recheckInputs). Long enough that a publisher
+// which starts right after connecting (a driver, a bag, the tests) is never cut off in its first
+// message.
 constexpr double kInputRecheckPeriod = 2.0;
+constexpr int kSilentChecks = 3;
 
 double millisecondsSince(Clock::time_point start)
 {
@@ -659,26 +663,31 @@ void StereoOdometryRos::recheckInputs(const ros::WallTimerEvent&)
   // its onInit runs and drops what is queued meanwhile: a rectifier loaded into this manager
   // after the odometry subscribed never hears of that subscriber and never subscribes image_raw
   // (nodelet 1.10.1 fixed it). Subscribing again makes the publisher's connect callback run now.
-  // Once per publisher count of an input that has a publisher but has not delivered an image.
   const auto recheck = [this](image_transport::SubscriberFilter& input, const std::atomic<bool>& delivered,
-                              std::uint32_t& resubscribed_at) {
+                              SilentInput& state) {
     if (delivered)
       return;
     const std::uint32_t publishers = input.getNumPublishers();
-    if (publishers == 0 || publishers == resubscribed_at)
+    if (publishers == 0 || publishers != state.publishers)
+    {
+      state.publishers = publishers;
+      state.silent_checks = 0;
       return;
-    resubscribed_at = publishers;
+    }
+    if (++state.silent_checks < kSilentChecks || publishers == state.resubscribed_at)
+      return;
+    state.resubscribed_at = publishers;
     const std::string topic = input.getTopic();
     ROS_INFO_NAMED(name_,
                    "%s has %u publisher(s) but no image came in %.3g s: subscribing again (a lazy publisher in the "
                    "same nodelet manager may have missed the subscription)",
-                   topic.c_str(), publishers, kInputRecheckPeriod);
+                   topic.c_str(), publishers, kSilentChecks * kInputRecheckPeriod);
     input.unsubscribe();
     input.subscribe(it_, topic, ros_params_.queue_size,
                     image_transport::TransportHints("raw", ros::TransportHints(), private_nh_));
   };
-  recheck(left_sub_, left_delivered_, left_resubscribed_at_);
-  recheck(right_sub_, right_delivered_, right_resubscribed_at_);
+  recheck(left_sub_, left_delivered_, left_silence_);
+  recheck(right_sub_, right_delivered_, right_silence_);
   if (left_delivered_ && right_delivered_)
     input_recheck_timer_.stop();
 }

@@ -129,8 +129,8 @@ TEST(LazyInput, APublisherThatMissedTheSubscriptionIsSubscribedAgainAndTheFrames
   recorder.subscribe(nh, node, 1000);
   LazyStereoDriver driver(stereo);
 
-  // The odometry subscribes (the first connection, "lost"), finds both inputs silent with a
-  // publisher within its 2 s check, and subscribes again: the driver starts.
+  // The odometry subscribes (the first connection, "lost"), finds both inputs silent with the same
+  // publisher for 6 s (three of its 2 s checks), and subscribes again: the driver starts.
   EXPECT_TRUE(waitFor([&] { return driver.leftConnects() >= 2 && driver.rightConnects() >= 2; }))
       << "connections heard: left " << driver.leftConnects() << ", right " << driver.rightConnects();
   EXPECT_TRUE(waitFor([&] {
@@ -144,7 +144,7 @@ TEST(LazyInput, APublisherThatMissedTheSubscriptionIsSubscribedAgainAndTheFrames
   // Both inputs deliver now: no further subscription, no further message.
   const int left = driver.leftConnects();
   const int right = driver.rightConnects();
-  ros::WallDuration(5.0).sleep();  // more than two of the odometry's 2 s checks
+  ros::WallDuration(8.0).sleep();  // more than the odometry's 6 s of silence
   EXPECT_EQ(driver.leftConnects(), left);
   EXPECT_EQ(driver.rightConnects(), right);
   EXPECT_EQ(countLog(recorder, "subscribing again"), 2U);

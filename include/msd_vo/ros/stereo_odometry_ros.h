@@ -107,8 +107,8 @@ private:
   /// True when a warning of this @p kind of IMU problem was not given in the last 5 s (caller holds mutex_).
   bool imuWarningDue(const std::string& kind);
   void checkSync(const ros::WallTimerEvent& event);
-  /// Subscribes an image input again when it has a publisher but has never delivered an image
-  /// (see kInputRecheckPeriod in the .cpp); stops once both inputs have delivered.
+  /// Subscribes an image input again when it has had the same publishers for a while but has never
+  /// delivered an image (see kInputRecheckPeriod in the .cpp); stops once both inputs have delivered.
   void recheckInputs(const ros::WallTimerEvent& event);
   /// ExactTime's drop callback: an incomplete set that will never be synchronised.
   void countDropped(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::CameraInfoConstPtr& left_info,
@@ -185,12 +185,18 @@ private:
   std::atomic<int> synced_count_{ 0 };
   std::atomic<int> dropped_count_{ 0 };  // incomplete sets the ExactTime synchroniser dropped
   ros::WallTimer sync_timer_;
-  // Inputs that have delivered an image since start-up, and the publisher count at which each
-  // was last subscribed again (recheckInputs).
+  // Inputs that have delivered an image since start-up, and (recheckInputs) how long each has had
+  // the same publishers without delivering, and at which publisher count it was subscribed again.
+  struct SilentInput
+  {
+    std::uint32_t publishers = 0;
+    int silent_checks = 0;
+    std::uint32_t resubscribed_at = 0;
+  };
   std::atomic<bool> left_delivered_{ false };
   std::atomic<bool> right_delivered_{ false };
-  std::uint32_t left_resubscribed_at_ = 0;
-  std::uint32_t right_resubscribed_at_ = 0;
+  SilentInput left_silence_;
+  SilentInput right_silence_;
   ros::WallTimer input_recheck_timer_;
 
   ros::Publisher odometry_pub_;
