@@ -87,7 +87,12 @@ bool sameCamera(const StereoCamera& a, const StereoCamera& b)
 
 StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeHandle& private_nh,
                                      const std::string& name)
-  : nh_(nh), private_nh_(private_nh), name_(name), it_(nh_), private_it_(private_nh_)
+  : nh_(nh)
+  , private_nh_(private_nh)
+  , name_(name)
+  , it_(nh_)
+  , image_hints_("raw", ros::TransportHints(), private_nh_)
+  , private_it_(private_nh_)
 {
   const ParameterReport report = loadParameters(private_nh_, params_, ros_params_);
   for (const std::string& warning : report.warnings)
@@ -145,7 +150,6 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
                                            &StereoOdometryRos::publishDiagnostics, this);
 
   const int queue = ros_params_.queue_size;
-  const image_transport::TransportHints hints("raw", ros::TransportHints(), private_nh_);
   if (params_.imu.enabled)
   {
     // Before the images: samples that precede the first frames are already there.
@@ -155,8 +159,8 @@ StereoOdometryRos::StereoOdometryRos(const ros::NodeHandle& nh, const ros::NodeH
                    "the IMU's header.frame_id)",
                    imu_sub_.getTopic().c_str(), ros_params_.base_frame_id.c_str());
   }
-  left_sub_.subscribe(it_, "left/image_rect", queue, hints);
-  right_sub_.subscribe(it_, "right/image_rect", queue, hints);
+  left_sub_.subscribe(it_, "left/image_rect", queue, image_hints_);
+  right_sub_.subscribe(it_, "right/image_rect", queue, image_hints_);
   left_info_sub_.subscribe(nh_, "left/camera_info", queue);
   right_info_sub_.subscribe(nh_, "right/camera_info", queue);
   left_sub_.registerCallback([this](const sensor_msgs::ImageConstPtr&) {
@@ -683,8 +687,7 @@ void StereoOdometryRos::recheckInputs(const ros::WallTimerEvent&)
                    "same nodelet manager may have missed the subscription)",
                    topic.c_str(), publishers, kSilentChecks * kInputRecheckPeriod);
     input.unsubscribe();
-    input.subscribe(it_, topic, ros_params_.queue_size,
-                    image_transport::TransportHints("raw", ros::TransportHints(), private_nh_));
+    input.subscribe(it_, topic, ros_params_.queue_size, image_hints_);
   };
   recheck(left_sub_, left_delivered_, left_silence_);
   recheck(right_sub_, right_delivered_, right_silence_);

@@ -31,7 +31,7 @@
 namespace
 {
 
-using msd_vo::test::makeCameraInfo;
+using msd_vo::test::StereoPublishers;
 using msd_vo::test::SyntheticFrames;
 using msd_vo::test::toImage;
 using msd_vo::test::waitFor;
@@ -63,10 +63,7 @@ public:
   explicit Feeder(const std::string& stereo)
   {
     ros::NodeHandle nh;
-    left_ = nh.advertise<sensor_msgs::Image>(stereo + "/left/image_rect", 10);
-    right_ = nh.advertise<sensor_msgs::Image>(stereo + "/right/image_rect", 10);
-    left_info_ = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/left/camera_info", 10);
-    right_info_ = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/right/camera_info", 10);
+    publishers_.advertise(nh, stereo, 10);
     thread_ = std::thread([this] { run(); });
   }
 
@@ -78,8 +75,7 @@ public:
 
   bool connected() const
   {
-    return left_.getNumSubscribers() > 0 && right_.getNumSubscribers() > 0 && left_info_.getNumSubscribers() > 0 &&
-           right_info_.getNumSubscribers() > 0;
+    return publishers_.connected();
   }
 
   void feed(Feed kind)
@@ -110,18 +106,13 @@ private:
       stamp += ros::Duration(kFramePeriod);
       const cv::Mat& l = kind == Feed::Black ? black : seq.left[index];
       const cv::Mat& r = kind == Feed::Black ? black : seq.right[index];
-      const double tx = kind == Feed::ZeroBaseline ? 0.0 : -c.fx * c.baseline;
-      left_.publish(toImage(l, sensor_msgs::image_encodings::MONO8, stamp, "camera_left_optical"));
-      right_.publish(toImage(r, sensor_msgs::image_encodings::MONO8, stamp, "camera_right_optical"));
-      left_info_.publish(makeCameraInfo(c, kWidth, kHeight, 0.0, stamp, "camera_left_optical"));
-      right_info_.publish(makeCameraInfo(c, kWidth, kHeight, tx, stamp, "camera_right_optical"));
+      publishers_.left.publish(toImage(l, sensor_msgs::image_encodings::MONO8, stamp, "camera_left_optical"));
+      publishers_.right.publish(toImage(r, sensor_msgs::image_encodings::MONO8, stamp, "camera_right_optical"));
+      publishers_.publishInfo(c, kWidth, kHeight, kind == Feed::ZeroBaseline ? 0.0 : c.baseline, stamp);
     }
   }
 
-  ros::Publisher left_;
-  ros::Publisher right_;
-  ros::Publisher left_info_;
-  ros::Publisher right_info_;
+  StereoPublishers publishers_;
   std::atomic<Feed> kind_{ Feed::Stopped };
   std::atomic<bool> done_{ false };
   std::thread thread_;

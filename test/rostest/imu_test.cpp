@@ -143,17 +143,13 @@ protected:
   void SetUp() override
   {
     ros::NodeHandle nh;
-    left_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/left/image_rect", 10);
-    right_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/right/image_rect", 10);
-    left_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/left/camera_info", 10);
-    right_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/right/camera_info", 10);
+    stereo_pubs_.advertise(nh, stereo_, 10);
     imu_pub_ = nh.advertise<sensor_msgs::Imu>(imu_topic_, 1000);
     outputs_.subscribe(nh, node_, 1000);
     ASSERT_TRUE(waitFor(
         [this] {
-          return left_pub_.getNumSubscribers() > 0 && right_pub_.getNumSubscribers() > 0 &&
-                 left_info_pub_.getNumSubscribers() > 0 && right_info_pub_.getNumSubscribers() > 0 &&
-                 imu_pub_.getNumSubscribers() > 0 && outputs_.odometry_sub.getNumPublishers() > 0 &&
+          return stereo_pubs_.connected() && imu_pub_.getNumSubscribers() > 0 &&
+                 outputs_.odometry_sub.getNumPublishers() > 0 &&
                  outputs_.info_sub.getNumPublishers() > 0 && outputs_.rosout_sub.getNumPublishers() >= 2;
         },
         60.0))
@@ -196,11 +192,8 @@ protected:
     }
     ros::WallDuration(0.02).sleep();  // the samples before the images, as on a live robot
     const ros::Time stamp = stampOf(frame);
-    const msd_vo::StereoCamera& c = d.options.camera;
-    left_pub_.publish(toImage(d.left[static_cast<std::size_t>(frame)], enc::MONO8, stamp, "camera_left_optical"));
-    right_pub_.publish(toImage(d.right[static_cast<std::size_t>(frame)], enc::MONO8, stamp, "camera_right_optical"));
-    left_info_pub_.publish(makeCameraInfo(c, kWidth, kHeight, 0.0, stamp, "camera_left_optical"));
-    right_info_pub_.publish(makeCameraInfo(c, kWidth, kHeight, -c.fx * c.baseline, stamp, "camera_right_optical"));
+    stereo_pubs_.publish(d.left[static_cast<std::size_t>(frame)], d.right[static_cast<std::size_t>(frame)],
+                         d.options.camera, stamp);
     EXPECT_TRUE(waitFor([&] { return info(stamp) != nullptr; }, kDeadline))
         << "no ~info for frame " << frame << " within " << kDeadline << " s";
     return stamp;
@@ -236,36 +229,12 @@ protected:
         2.0);
   }
 
-  std::size_t logMark()
-  {
-    std::lock_guard<std::mutex> lock(outputs_.mutex);
-    return outputs_.log.size();
-  }
-
   /// A WARN from the manager after @p mark containing every text (waits up to @p seconds).
   bool warned(std::size_t mark, const std::vector<std::string>& texts, double seconds = 2.0)
   {
     std::string found;
     const bool ok = waitFor(
-        [&] {
-          std::lock_guard<std::mutex> lock(outputs_.mutex);
-          for (std::size_t i = mark; i < outputs_.log.size(); ++i)
-          {
-            const rosgraph_msgs::Log& entry = outputs_.log[i];
-            if (entry.level != rosgraph_msgs::Log::WARN || entry.name != manager_)
-              continue;
-            bool all = true;
-            for (const std::string& text : texts)
-              all = all && entry.msg.find(text) != std::string::npos;
-            if (all)
-            {
-              found = entry.msg;
-              return true;
-            }
-          }
-          return false;
-        },
-        seconds);
+        [&] { return outputs_.countLog({ mark, rosgraph_msgs::Log::WARN, manager_, texts }, &found) > 0; }, seconds);
     if (ok)
       std::printf("  /rosout: %s\n", found.c_str());
     return ok;
@@ -275,7 +244,7 @@ protected:
   /// kLogDeadline of frames), at least @p min_frames; returns their stamps.
   std::vector<ros::Time> faultUntilWarned(const ImuFault& fault, int min_frames, const std::vector<std::string>& texts)
   {
-    const std::size_t mark = logMark();
+    const std::size_t mark = outputs_.logSize();
     std::vector<ros::Time> stamps;
     const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(kLogDeadline);
     while (ros::ok() && frame_ < kFrames)
@@ -343,7 +312,8 @@ protected:
   static int frame_;             // next frame of the drive to publish (the tests go on along it)
   static std::size_t imu_next_;  // next IMU sample
 
-  ros::Publisher left_pub_, right_pub_, left_info_pub_, right_info_pub_, imu_pub_;
+  msd_vo::test::StereoPublishers stereo_pubs_;
+  ros::Publisher imu_pub_;
   OutputRecorder outputs_;
 };
 

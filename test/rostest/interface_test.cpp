@@ -128,16 +128,12 @@ protected:
   void SetUp() override
   {
     ros::NodeHandle nh;
-    left_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/left/image_rect", 5);
-    right_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/right/image_rect", 5);
-    left_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/left/camera_info", 5);
-    right_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/right/camera_info", 5);
+    stereo_pubs_.advertise(nh, stereo_, 5);
     outputs_.subscribe(nh, node_, 100);
     ASSERT_TRUE(waitFor(
         [this] {
-          return left_pub_.getNumSubscribers() > 0 && right_pub_.getNumSubscribers() > 0 &&
-                 left_info_pub_.getNumSubscribers() > 0 && right_info_pub_.getNumSubscribers() > 0 &&
-                 outputs_.odometry_sub.getNumPublishers() > 0 && outputs_.info_sub.getNumPublishers() > 0;
+          return stereo_pubs_.connected() && outputs_.odometry_sub.getNumPublishers() > 0 &&
+                 outputs_.info_sub.getNumPublishers() > 0;
         },
         30.0))
         << "the odometry did not connect to " << stereo_ << "/... and " << node_ << "/... within 30 s";
@@ -178,10 +174,10 @@ protected:
       left->step = static_cast<unsigned>(as_float.cols * 4);
       left->data.assign(as_float.datastart, as_float.dataend);
     }
-    left_pub_.publish(left);
-    right_pub_.publish(right);
-    left_info_pub_.publish(info);
-    right_info_pub_.publish(right_info);
+    stereo_pubs_.left.publish(left);
+    stereo_pubs_.right.publish(right);
+    stereo_pubs_.left_info.publish(info);
+    stereo_pubs_.right_info.publish(right_info);
   }
 
   /// Index of the next frame: forward through the sequence, then backwards, and so on (smooth motion).
@@ -236,13 +232,7 @@ protected:
 
   bool logContains(std::uint8_t level, const std::string& text)
   {
-    std::lock_guard<std::mutex> lock(outputs_.mutex);
-    for (const rosgraph_msgs::Log& entry : outputs_.log)
-    {
-      if (entry.level == level && entry.msg.find(text) != std::string::npos)
-        return true;
-    }
-    return false;
+    return outputs_.countLog({ 0, level, "", { text } }) > 0;
   }
 
   /// Publishes rejected frames, then good ones: no odometry for the rejected, odometry again after.
@@ -282,7 +272,7 @@ protected:
   static std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   static std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
 
-  ros::Publisher left_pub_, right_pub_, left_info_pub_, right_info_pub_;
+  msd_vo::test::StereoPublishers stereo_pubs_;
   msd_vo::test::OutputRecorder outputs_;
 };
 

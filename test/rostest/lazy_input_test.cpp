@@ -27,8 +27,8 @@
 namespace
 {
 
-using msd_vo::test::makeCameraInfo;
 using msd_vo::test::OutputRecorder;
+using msd_vo::test::StereoPublishers;
 using msd_vo::test::SyntheticFrames;
 using msd_vo::test::toImage;
 using msd_vo::test::waitFor;
@@ -46,10 +46,7 @@ public:
   explicit LazyStereoDriver(const std::string& stereo) : frames_(kWidth, kHeight, kFrames)
   {
     ros::NodeHandle nh;
-    left_ = nh.advertise<sensor_msgs::Image>(stereo + "/left/image_rect", 10, countConnect(left_connects_));
-    right_ = nh.advertise<sensor_msgs::Image>(stereo + "/right/image_rect", 10, countConnect(right_connects_));
-    left_info_ = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/left/camera_info", 10);
-    right_info_ = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/right/camera_info", 10);
+    publishers_.advertise(nh, stereo, 10, countConnect(left_connects_), countConnect(right_connects_));
     thread_ = std::thread([this] { run(); });
   }
 
@@ -80,12 +77,13 @@ private:
       const bool left_started = left_connects_ >= 2;
       const bool right_started = right_connects_ >= 2;
       const msd_vo::StereoCamera& c = frames_.options.camera;
-      left_info_.publish(makeCameraInfo(c, kWidth, kHeight, 0.0, stamp, "camera_left_optical"));
-      right_info_.publish(makeCameraInfo(c, kWidth, kHeight, -c.fx * c.baseline, stamp, "camera_right_optical"));
+      publishers_.publishInfo(c, kWidth, kHeight, c.baseline, stamp);
       if (left_started)
-        left_.publish(toImage(frames_.left[i], sensor_msgs::image_encodings::MONO8, stamp, "camera_left_optical"));
+        publishers_.left.publish(
+            toImage(frames_.left[i], sensor_msgs::image_encodings::MONO8, stamp, "camera_left_optical"));
       if (right_started)
-        right_.publish(toImage(frames_.right[i], sensor_msgs::image_encodings::MONO8, stamp, "camera_right_optical"));
+        publishers_.right.publish(
+            toImage(frames_.right[i], sensor_msgs::image_encodings::MONO8, stamp, "camera_right_optical"));
       if (left_started && right_started)
       {
         ++published_;
@@ -95,29 +93,13 @@ private:
   }
 
   SyntheticFrames frames_;
-  ros::Publisher left_;
-  ros::Publisher right_;
-  ros::Publisher left_info_;
-  ros::Publisher right_info_;
+  StereoPublishers publishers_;
   std::atomic<int> left_connects_{ 0 };
   std::atomic<int> right_connects_{ 0 };
   std::atomic<int> published_{ 0 };
   std::atomic<bool> done_{ false };
   std::thread thread_;
 };
-
-/// Messages on /rosout that contain @p text (a nodelet logs under its manager's name).
-std::size_t countLog(OutputRecorder& recorder, const std::string& text)
-{
-  std::lock_guard<std::mutex> lock(recorder.mutex);
-  std::size_t count = 0;
-  for (const rosgraph_msgs::Log& entry : recorder.log)
-  {
-    if (entry.msg.find(text) != std::string::npos)
-      ++count;
-  }
-  return count;
-}
 
 TEST(LazyInput, APublisherThatMissedTheSubscriptionIsSubscribedAgainAndTheFramesAreProcessed)
 {
@@ -138,7 +120,7 @@ TEST(LazyInput, APublisherThatMissedTheSubscriptionIsSubscribedAgainAndTheFrames
     return recorder.odometry.size() >= 10;
   })) << "odometry messages: "
       << recorder.odometry.size() << " for " << driver.published() << " stereo sets published";
-  EXPECT_TRUE(waitFor([&] { return countLog(recorder, "subscribing again") >= 2; }))
+  EXPECT_TRUE(waitFor([&] { return recorder.countLog({ 0, -1, "", { "subscribing again" } }) >= 2; }))
       << "the odometry did not say that it subscribed again";
 
   // Both inputs deliver now: no further subscription, no further message.
@@ -147,7 +129,7 @@ TEST(LazyInput, APublisherThatMissedTheSubscriptionIsSubscribedAgainAndTheFrames
   ros::WallDuration(8.0).sleep();  // more than the odometry's 6 s of silence
   EXPECT_EQ(driver.leftConnects(), left);
   EXPECT_EQ(driver.rightConnects(), right);
-  EXPECT_EQ(countLog(recorder, "subscribing again"), 2U);
+  EXPECT_EQ(recorder.countLog({ 0, -1, "", { "subscribing again" } }), 2U);
   recorder.shutdown();
 }
 

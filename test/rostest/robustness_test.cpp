@@ -138,16 +138,12 @@ protected:
     ros::NodeHandle nh;
     // Large queues: the burst test must hand every set to the node's connection, whose own
     // (queue_size) queues are what is under test.
-    left_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/left/image_rect", 1000);
-    right_pub_ = nh.advertise<sensor_msgs::Image>(stereo_ + "/right/image_rect", 1000);
-    left_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/left/camera_info", 1000);
-    right_info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(stereo_ + "/right/camera_info", 1000);
+    stereo_pubs_.advertise(nh, stereo_, 1000);
     outputs_.subscribe(nh, node_, 1000);
     ASSERT_TRUE(waitFor(
         [this] {
-          return left_pub_.getNumSubscribers() > 0 && right_pub_.getNumSubscribers() > 0 &&
-                 left_info_pub_.getNumSubscribers() > 0 && right_info_pub_.getNumSubscribers() > 0 &&
-                 outputs_.odometry_sub.getNumPublishers() > 0 && outputs_.info_sub.getNumPublishers() > 0 &&
+          return stereo_pubs_.connected() && outputs_.odometry_sub.getNumPublishers() > 0 &&
+                 outputs_.info_sub.getNumPublishers() > 0 &&
                  outputs_.rosout_sub.getNumPublishers() >= 2;
         },
         60.0))
@@ -181,13 +177,13 @@ protected:
   void publish(const StereoSet& set)
   {
     if (set.left)
-      left_pub_.publish(set.left);
+      stereo_pubs_.left.publish(set.left);
     if (set.right)
-      right_pub_.publish(set.right);
+      stereo_pubs_.right.publish(set.right);
     if (set.left_info)
-      left_info_pub_.publish(set.left_info);
+      stereo_pubs_.left_info.publish(set.left_info);
     if (set.right_info)
-      right_info_pub_.publish(set.right_info);
+      stereo_pubs_.right_info.publish(set.right_info);
   }
 
   /// Index of the next frame: forward through the sequence, then backwards, and so on.
@@ -262,45 +258,16 @@ protected:
     return arrived;
   }
 
-  std::size_t logMark()
-  {
-    std::lock_guard<std::mutex> lock(outputs_.mutex);
-    return outputs_.log.size();
-  }
-
   /// The first /rosout entry after @p mark from the manager at @p level containing every text.
   bool findLog(std::size_t mark, std::uint8_t level, const std::vector<std::string>& texts,
                std::string* found = nullptr)
   {
-    std::lock_guard<std::mutex> lock(outputs_.mutex);
-    for (std::size_t i = mark; i < outputs_.log.size(); ++i)
-    {
-      const rosgraph_msgs::Log& entry = outputs_.log[i];
-      if (entry.level != level || entry.name != manager_)
-        continue;
-      bool all = true;
-      for (const std::string& text : texts)
-        all = all && entry.msg.find(text) != std::string::npos;
-      if (all)
-      {
-        if (found)
-          *found = entry.msg;
-        return true;
-      }
-    }
-    return false;
+    return outputs_.countLog({ mark, level, manager_, texts }, found) > 0;
   }
 
   std::size_t countLog(std::size_t mark, std::uint8_t level, const std::string& text)
   {
-    std::lock_guard<std::mutex> lock(outputs_.mutex);
-    std::size_t n = 0;
-    for (std::size_t i = mark; i < outputs_.log.size(); ++i)
-    {
-      const rosgraph_msgs::Log& entry = outputs_.log[i];
-      n += entry.level == level && entry.name == manager_ && entry.msg.find(text) != std::string::npos;
-    }
-    return n;
+    return outputs_.countLog({ mark, level, manager_, { text } });
   }
 
   /// Good sets until one is tracked (status ok), then @p more; fails the test when tracking does
@@ -330,7 +297,7 @@ protected:
   std::vector<ros::Time> publishUntilLogged(const Spoil& spoil, std::size_t min_sets, std::uint8_t level,
                                             const std::vector<std::string>& texts, bool answered = true)
   {
-    const std::size_t mark = logMark();
+    const std::size_t mark = outputs_.logSize();
     std::vector<ros::Time> stamps;
     const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(kLogDeadline);
     while (ros::ok())
@@ -465,7 +432,7 @@ protected:
   static int last_index_;
   static std::unique_ptr<tf2_ros::StaticTransformBroadcaster> static_broadcaster_;
 
-  ros::Publisher left_pub_, right_pub_, left_info_pub_, right_info_pub_;
+  msd_vo::test::StereoPublishers stereo_pubs_;
   msd_vo::test::OutputRecorder outputs_;
 };
 
@@ -700,7 +667,7 @@ TEST_F(RobustnessTest, ZeroKWithValidPIsTracked)
 TEST_F(RobustnessTest, DistortionWarnsOnceAndIsTracked)
 {
   recover(1, "the previous test");
-  const std::size_t mark = logMark();
+  const std::size_t mark = outputs_.logSize();
   int ok = 0;
   for (int i = 0; i < 5; ++i)
   {
@@ -762,7 +729,7 @@ TEST_F(RobustnessTest, RectificationThatIsNoRotationIsRejected)
 TEST_F(RobustnessTest, DuplicateStampIsRejected)
 {
   recover(1, "the previous test");
-  const std::size_t mark = logMark();
+  const std::size_t mark = outputs_.logSize();
   std::vector<ros::Time> duplicated;
   const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(kLogDeadline);
   while (ros::ok() && (duplicated.size() < 2 || !findLog(mark, rosgraph_msgs::Log::WARN, { "repeats" })) &&
@@ -848,7 +815,7 @@ TEST_F(RobustnessTest, DroppedRightImagesGiveNoOutput)
 TEST_F(RobustnessTest, OnlyOneCameraPublishingWarnsAndGivesNoOutput)
 {
   recover(1, "the previous test");
-  const std::size_t mark = logMark();
+  const std::size_t mark = outputs_.logSize();
   std::vector<ros::Time> stamps;
   const std::vector<std::string> texts = { "no synchronised stereo set", stereo_ + "/left/image_rect",
                                            "0 on " + stereo_ + "/right/image_rect" };

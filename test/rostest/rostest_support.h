@@ -1,6 +1,7 @@
-// What the rostest programs (interface_test, robustness_test, long_run_test) share: the rendered
-// synthetic frames, stereo messages as a camera driver publishes them, the pid and memory of the
-// node under test, a recorder of what it publishes, and a main() that spins while the tests run.
+// What the rostest programs (interface_test, robustness_test, imu_test, diagnostics_test,
+// lazy_input_test, long_run_test) share: the rendered synthetic frames, stereo messages and their
+// publishers as a camera driver has them, the pid and memory of the node under test, a recorder of
+// what it publishes and logs, and a main() that spins while the tests run.
 
 #ifndef MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
 #define MSD_VO_TEST_ROSTEST_ROSTEST_SUPPORT_H
@@ -118,6 +119,52 @@ inline sensor_msgs::CameraInfoPtr makeCameraInfo(const StereoCamera& c, int widt
   return info;
 }
 
+/// The four topics of a rectified stereo camera under a namespace (left|right/image_rect and
+/// left|right/camera_info), as a camera driver advertises them.
+struct StereoPublishers
+{
+  ros::Publisher left;
+  ros::Publisher right;
+  ros::Publisher left_info;
+  ros::Publisher right_info;
+
+  /// Advertises the four topics under @p stereo; @p left_connect and @p right_connect (may be
+  /// empty) are called when a subscriber connects to an image topic.
+  void advertise(ros::NodeHandle& nh, const std::string& stereo, uint32_t queue_size,
+                 const ros::SubscriberStatusCallback& left_connect = {},
+                 const ros::SubscriberStatusCallback& right_connect = {})
+  {
+    left = nh.advertise<sensor_msgs::Image>(stereo + "/left/image_rect", queue_size, left_connect);
+    right = nh.advertise<sensor_msgs::Image>(stereo + "/right/image_rect", queue_size, right_connect);
+    left_info = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/left/camera_info", queue_size);
+    right_info = nh.advertise<sensor_msgs::CameraInfo>(stereo + "/right/camera_info", queue_size);
+  }
+
+  /// Every topic has a subscriber.
+  bool connected() const
+  {
+    return left.getNumSubscribers() > 0 && right.getNumSubscribers() > 0 && left_info.getNumSubscribers() > 0 &&
+           right_info.getNumSubscribers() > 0;
+  }
+
+  /// The camera_info pair of @p camera for @p width x @p height images; the right camera's P[3] is
+  /// -fx * @p baseline (pass 0 for a broken calibration).
+  void publishInfo(const StereoCamera& camera, int width, int height, double baseline, const ros::Time& stamp)
+  {
+    left_info.publish(makeCameraInfo(camera, width, height, 0.0, stamp, "camera_left_optical"));
+    right_info.publish(makeCameraInfo(camera, width, height, -camera.fx * baseline, stamp, "camera_right_optical"));
+  }
+
+  /// One mono8 image pair and its camera_info (publishInfo with the camera's own baseline).
+  void publish(const cv::Mat& left_image, const cv::Mat& right_image, const StereoCamera& camera,
+               const ros::Time& stamp)
+  {
+    left.publish(toImage(left_image, "mono8", stamp, "camera_left_optical"));
+    right.publish(toImage(right_image, "mono8", stamp, "camera_right_optical"));
+    publishInfo(camera, left_image.cols, left_image.rows, camera.baseline, stamp);
+  }
+};
+
 /// The pid of @p node from its XML-RPC server (the master's lookupNode, then getPid); -1 on failure.
 inline int pidOf(const std::string& node)
 {
@@ -181,6 +228,44 @@ struct OutputRecorder
       std::lock_guard<std::mutex> lock(mutex);
       log.push_back(*msg);
     });
+  }
+
+  /// The number of /rosout entries so far (a mark for LogQuery::from).
+  std::size_t logSize()
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    return log.size();
+  }
+
+  /// Which /rosout entries countLog counts: from index @p from on, at @p level (-1: any), from the
+  /// logger @p name (empty: any; a nodelet logs under its manager's name), containing every text.
+  struct LogQuery
+  {
+    std::size_t from = 0;
+    int level = -1;
+    std::string name;
+    std::vector<std::string> texts;
+  };
+
+  /// The recorded /rosout entries that match @p query; the first one's text goes to @p first.
+  std::size_t countLog(const LogQuery& query, std::string* first = nullptr)
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::size_t count = 0;
+    for (std::size_t i = query.from; i < log.size(); ++i)
+    {
+      const rosgraph_msgs::Log& entry = log[i];
+      if ((query.level >= 0 && entry.level != query.level) || (!query.name.empty() && entry.name != query.name))
+        continue;
+      bool all = true;
+      for (const std::string& text : query.texts)
+        all = all && entry.msg.find(text) != std::string::npos;
+      if (!all)
+        continue;
+      if (count++ == 0 && first)
+        *first = entry.msg;
+    }
+    return count;
   }
 
   void shutdown()

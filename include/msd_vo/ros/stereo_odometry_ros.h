@@ -170,6 +170,8 @@ private:
   Eigen::Quaterniond camera_from_imu_ = Eigen::Quaterniond::Identity();  // what the core has
 
   image_transport::ImageTransport it_;
+  // The images come raw unless ~image_transport says otherwise (the subscription and its renewal).
+  image_transport::TransportHints image_hints_;
   image_transport::SubscriberFilter left_sub_;
   image_transport::SubscriberFilter right_sub_;
   message_filters::Subscriber<CameraInfo> left_info_sub_;
