@@ -156,6 +156,7 @@ add_library(msd_vo_dataset SHARED
   src/dataset/kitti_sequence.cpp
   src/dataset/synthetic_world.cpp
   src/dataset/synthetic_sequence.cpp
+  src/dataset/synthetic_traffic.cpp
 )
 # IMU files (imu.txt, KITTI raw oxts/, Tr_imu_to_cam0) and the synthetic IMU (issue 13)
 target_sources(msd_vo_dataset PRIVATE src/dataset/imu_data.cpp)
@@ -178,6 +179,7 @@ install(TARGETS msd_vo_dataset
 add_library(msd_vo_sim SHARED
   src/sim/planned_motion.cpp
   src/sim/scenarios.cpp
+  src/sim/traffic.cpp
 )
 target_include_directories(msd_vo_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -431,6 +433,9 @@ if(CATKIN_ENABLE_TESTING)
   # the synthetic IMU, the scenarios' continuous motions, imu.txt and the KITTI oxts/ reader
   catkin_add_gtest(test_synthetic_imu test/dataset/test_synthetic_imu.cpp)
   target_link_libraries(test_synthetic_imu msd_vo_dataset msd_vo_sim)
+  # the traffic scenario's cars (issue 12)
+  catkin_add_gtest(test_synthetic_traffic test/dataset/test_synthetic_traffic.cpp)
+  target_link_libraries(test_synthetic_traffic msd_vo_dataset msd_vo_sim)
   # the shipped config/msd_vo.yaml must equal the built-in defaults
   catkin_add_gtest(test_yaml_config test/dataset/test_yaml_config.cpp)
   target_link_libraries(test_yaml_config msd_vo_dataset)
@@ -525,7 +530,7 @@ if(CATKIN_ENABLE_TESTING)
   # >>> tests: robustness (core, offline faults)
   # Bad images, stamps, texture loss and every parameter's range check, on frames rendered in memory.
   catkin_add_gtest(test_robustness test/core/test_robustness.cpp)
-  target_link_libraries(test_robustness msd_vo_core msd_vo_dataset)
+  target_link_libraries(test_robustness msd_vo_core msd_vo_dataset msd_vo_sim)
   # The programs on broken folders, bad --set values and SIGINT / SIGTERM in the middle of a run.
   catkin_add_gtest(test_offline_faults test/tools/test_offline_faults.cpp)
   target_link_libraries(test_offline_faults msd_vo_core)

@@ -288,6 +288,10 @@ static int run(int argc, char** argv)
                   summary.path_length, summary.duration, options.rate,
                   summary.duration > 0.0 ? summary.path_length / summary.duration : 0.0, summary.stationary_frames);
       std::printf("  scene        %zu boxes and cylinders, seed %u\n", summary.primitives, options.seed);
+      if (summary.traffic_cars > 0)
+      {
+        std::printf("  traffic      %zu cars\n", summary.traffic_cars);
+      }
       if (options.raw)
       {
         printRawCameras(options);

@@ -16,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -295,6 +296,26 @@ std::uint32_t imageSeed(std::uint32_t seed, std::size_t frame, std::uint32_t cam
   sequence.generate(out.begin(), out.end());
   return out[0];
 }
+
+/// The world of one frame: the town itself, or a copy with the traffic of that moment.
+class FrameWorld
+{
+public:
+  FrameWorld(const SyntheticWorld& town, const SyntheticTrajectory& trajectory, std::size_t index) : town_(town)
+  {
+    if (!trajectory.traffic.empty())
+      with_traffic_ = worldWithTraffic(town, trajectory.traffic, trajectory.times[index]);
+  }
+
+  const SyntheticWorld& get() const
+  {
+    return with_traffic_ ? *with_traffic_ : town_;
+  }
+
+private:
+  const SyntheticWorld& town_;
+  std::optional<SyntheticWorld> with_traffic_;
+};
 
 bool isFrameImageName(const std::string& name, std::size_t& index)
 {
@@ -646,8 +667,11 @@ SyntheticWorld makeSyntheticWorld(const SyntheticSequenceOptions& options, const
   {
     const Eigen::Isometry3d& left = trajectory.T_world_left[i];
     const Eigen::Vector3d right = left * Eigen::Vector3d(options.camera.baseline, 0.0, 0.0);
+    const double t = trajectory.times[i];
     const double clearance =
-        std::min(world.clearance(left.translation().head<2>()), world.clearance(right.head<2>()));
+        std::min({ world.clearance(left.translation().head<2>()), world.clearance(right.head<2>()),
+                   trafficClearance(trajectory.traffic, t, left.translation().head<2>()),
+                   trafficClearance(trajectory.traffic, t, right.head<2>()) });
     if (clearance < kMinClearance)
     {
       std::ostringstream why;
@@ -715,9 +739,10 @@ void renderSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenceOp
   const Eigen::Isometry3d& T_world_left = trajectory.T_world_left[index];
   const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(options.camera.baseline, 0.0, 0.0);
   const double exposure = frameExposure(options, index);
-  left = applyPhotometric(world.renderView(options.camera, T_world_left, size), options.photometric,
+  const FrameWorld moment(world, trajectory, index);
+  left = applyPhotometric(moment.get().renderView(options.camera, T_world_left, size), options.photometric,
                           imageSeed(options.seed, index, 0U), exposure);
-  right = applyPhotometric(world.renderView(options.camera, T_world_right, size), options.photometric,
+  right = applyPhotometric(moment.get().renderView(options.camera, T_world_right, size), options.photometric,
                            imageSeed(options.seed, index, 1U), exposure);
 }
 
@@ -733,12 +758,13 @@ void renderRawSyntheticFrame(const SyntheticWorld& world, const SyntheticSequenc
   const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(options.camera.baseline, 0.0, 0.0);
   const Eigen::Isometry3d* poses[2] = { &T_world_left, &T_world_right };
   cv::Mat* images[2] = { &left, &right };
+  const double exposure = frameExposure(options, index);
+  const FrameWorld moment(world, trajectory, index);
   for (int i = 0; i < 2; ++i)
   {
-    const cv::Mat rendered = world.renderView(rig.renderCamera(i), *poses[i], rig.renderSize(i));
+    const cv::Mat rendered = moment.get().renderView(rig.renderCamera(i), *poses[i], rig.renderSize(i));
     *images[i] = applyPhotometric(rig.rawFromRendered(rendered, i), options.photometric,
-                                  imageSeed(options.seed, index, static_cast<std::uint32_t>(i)),
-                                  frameExposure(options, index));
+                                  imageSeed(options.seed, index, static_cast<std::uint32_t>(i)), exposure);
   }
 }
 
@@ -940,6 +966,7 @@ SyntheticSequenceSummary writeSyntheticSequence(const std::string& directory, co
   summary.duration = trajectory.times.empty() ? 0.0 : trajectory.times.back();
   summary.stationary_frames = trajectory.stationary_frames;
   summary.primitives = world.primitiveCount();
+  summary.traffic_cars = trajectory.traffic.size();
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }

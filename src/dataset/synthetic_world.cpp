@@ -61,6 +61,7 @@ struct Primitive
   double radius = 0.0;                               // [m]
   int texture = 0;
   int surface = 0;  // pieces of one long box share it: no edge between them
+  Eigen::Vector3d texture_origin = Eigen::Vector3d::Zero();  // the texture is glued to it [m]
 };
 
 struct Road
@@ -456,13 +457,16 @@ struct Surface
   double b = 0.0;
 };
 
-Surface surfaceAt(const Primitive& primitive, int face, const Eigen::Vector3d& point)
+Surface surfaceAt(const Primitive& primitive, int face, const Eigen::Vector3d& world_point)
 {
+  // Texture coordinates from the primitive's texture origin: zero (exactly the world point) for
+  // the town, the car for a moving car, so its texture moves with it.
+  const Eigen::Vector3d point = world_point - primitive.texture_origin;
   Surface surface;
   if (primitive.kind == PrimitiveKind::Cylinder && face == 0)
   {
-    const double rx = point.x() - primitive.centre.x();
-    const double ry = point.y() - primitive.centre.y();
+    const double rx = world_point.x() - primitive.centre.x();
+    const double ry = world_point.y() - primitive.centre.y();
     const double angle = std::atan2(ry, rx);
     const double c = std::cos(angle);
     const double s = std::sin(angle);
@@ -1197,6 +1201,49 @@ SurfaceTexture furnitureTexture(SeededRandom& random)
 
 }  // namespace
 
+CarShape CarShape::draw(SeededRandom& random)
+{
+  CarShape car;
+  car.length = random.uniform(3.8, 4.8);
+  car.width = random.uniform(1.65, 1.9);
+  car.kerb_gap = random.uniform(0.2, 0.4);
+  car.hood = random.uniform(0.7, 1.1);
+  car.trunk = random.uniform(0.5, 0.9);
+  car.roof = random.uniform(1.35, 1.55);
+  car.body = carBodyTexture(random);
+  car.glass = glassTexture(random);
+  car.chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
+  return car;
+}
+
+void SyntheticWorld::addCar(const CarShape& car, const Eigen::Vector2d& footprint_lo,
+                            const Eigen::Vector2d& footprint_hi, const Eigen::Vector2d& forward, bool moving)
+{
+  const int axis = forward.y() == 0.0 ? 0 : 1;
+  if (std::abs(forward[axis]) != 1.0 || forward[1 - axis] != 0.0)
+  {
+    throw std::invalid_argument("SyntheticWorld::addCar: forward must be a world axis, (+-1, 0) or (0, +-1)");
+  }
+  const Eigen::Vector3d origin =
+      moving ? Eigen::Vector3d(0.5 * (footprint_lo.x() + footprint_hi.x()), 0.5 * (footprint_lo.y() + footprint_hi.y()),
+                               0.0) :
+               Eigen::Vector3d::Zero();
+  const auto add = [&](Eigen::Vector2d lo, Eigen::Vector2d hi, double z0, double z1, const SurfaceTexture& texture) {
+    addBox(Eigen::Vector3d(lo.x(), lo.y(), z0), Eigen::Vector3d(hi.x(), hi.y(), z1), texture, origin);
+  };
+  const double inset = 0.06;  // the chassis under the body
+  add(footprint_lo.array() + inset, footprint_hi.array() - inset, 0.0, 0.5, car.chassis);
+  add(footprint_lo, footprint_hi, 0.5, 1.0, car.body);
+  Eigen::Vector2d cabin_lo = footprint_lo;
+  Eigen::Vector2d cabin_hi = footprint_hi;
+  const double glass_inset = 0.12;  // the cabin is narrower than the body
+  cabin_lo[1 - axis] += glass_inset;
+  cabin_hi[1 - axis] -= glass_inset;
+  cabin_lo[axis] += forward[axis] < 0.0 ? car.hood : car.trunk;
+  cabin_hi[axis] -= forward[axis] < 0.0 ? car.trunk : car.hood;
+  add(cabin_lo, cabin_hi, 1.0, car.roof, car.glass);
+}
+
 SyntheticWorld::SyntheticWorld() : scene_(std::make_unique<synthetic_detail::Scene>())
 {
 }
@@ -1237,16 +1284,21 @@ void SyntheticWorld::setRenderParams(const RenderParams& params)
 }
 
 int SyntheticWorld::addBox(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner,
-                           const SurfaceTexture& texture)
+                           const SurfaceTexture& texture, const Eigen::Vector3d& texture_origin)
 {
   if (!(min_corner.array() < max_corner.array()).all() || !min_corner.allFinite() || !max_corner.allFinite())
   {
     throw std::invalid_argument("SyntheticWorld::addBox: min_corner must be below max_corner in x, y and z");
   }
+  if (!texture_origin.allFinite())
+  {
+    throw std::invalid_argument("SyntheticWorld::addBox: texture_origin must be finite");
+  }
   Primitive box;
   box.kind = PrimitiveKind::Box;
   box.lo = min_corner;
   box.hi = max_corner;
+  box.texture_origin = texture_origin;
   scene_->textures.push_back(compileTexture(texture));
   box.texture = static_cast<int>(scene_->textures.size()) - 1;
   box.surface = static_cast<int>(scene_->primitives.size());
@@ -1579,27 +1631,16 @@ SyntheticWorld SyntheticWorld::makeTown(const std::vector<StreetSegment>& street
       while (along < frame.along_max - 6.0)
       {
         const bool park = random.chance(params.parked_car_probability);
-        const double length = random.uniform(3.8, 4.8);
-        const double width = random.uniform(1.65, 1.9);
-        const double kerb_gap = random.uniform(0.2, 0.4);
-        const double hood = random.uniform(0.7, 1.1);
-        const double trunk = random.uniform(0.5, 0.9);
-        const double roof = random.uniform(1.35, 1.55);
-        const SurfaceTexture body = carBodyTexture(random);
-        const SurfaceTexture glass = glassTexture(random);
-        const SurfaceTexture chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
-        const double outer = side * (hw - kerb_gap);
-        const double inner = side * (hw - kerb_gap - width);
-        const Rect2 rect = frame.rect(along, along + length, inner, outer);
+        const CarShape car = CarShape::draw(random);
+        const double outer = side * (hw - car.kerb_gap);
+        const double inner = side * (hw - car.kerb_gap - car.width);
+        const Rect2 rect = frame.rect(along, along + car.length, inner, outer);
         if (park && !crossesOtherStreet(rect, i, 6.0))
         {
-          const double inset = 0.06;
-          addRect(frame.rect(along + inset, along + length - inset, inner + side * inset, outer - side * inset), 0.0,
-                  0.5, chassis);
-          addRect(rect, 0.5, 1.0, body);
-          addRect(frame.rect(along + hood, along + length - trunk, inner + side * 0.12, outer - side * 0.12), 1.0, roof,
-                  glass);
-          along += length + random.uniform(1.0, 7.0);
+          Eigen::Vector2d backward = Eigen::Vector2d::Zero();
+          backward[frame.axis] = -1.0;  // facing the lower end of the street
+          world.addCar(car, rect.lo, rect.hi, backward, false);
+          along += car.length + random.uniform(1.0, 7.0);
         }
         else
         {

@@ -1,6 +1,7 @@
 #include "msd_vo/sim/scenarios.h"
 
 #include "msd_vo/sim/planned_motion.h"
+#include "msd_vo/sim/traffic.h"
 
 #include <memory>
 #include <stdexcept>
@@ -109,6 +110,13 @@ SyntheticTrajectory makeHighway(const SyntheticSequenceOptions& options)
   return plannedTrajectory(options, p);
 }
 
+SyntheticTrajectory makeStreetWithTraffic(const SyntheticSequenceOptions& options)
+{
+  SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
+  trajectory.traffic = makeTraffic(trajectory, options);
+  return trajectory;
+}
+
 void openRoadside(SyntheticSequenceOptions& options)
 {
   // A highway's roadside: a wide road, no parked cars, buildings far back (sparse near structure,
@@ -143,6 +151,8 @@ const std::vector<SyntheticScenario>& syntheticScenarios()
       &makeHighway, &openRoadside },
     { "exposure", "the default street with exposure steps: each frame 0.7, 1 or 1.3 times the nominal brightness",
       &makeStreet, &exposureSteps },
+    { "traffic", "the default street with traffic: an oncoming stream, cars ahead, cars crossing each corner",
+      &makeStreetWithTraffic },
   };
   return table;
 }

@@ -10,6 +10,7 @@
 
 #include "msd_vo/dataset/synthetic_sequence.h"
 #include "msd_vo/dataset/yaml_config.h"
+#include "msd_vo/sim/scenarios.h"
 
 #include "invalid_parameters.h"
 #include "pose_comparison.h"
@@ -513,6 +514,31 @@ TEST(Robustness, FourKFramesTrack)
   }
   EXPECT_LT(translationDistance(results.back().pose, d.ground_truth[results.size() - 1]), 0.05)
       << "over " << d.ground_truth[results.size() - 1].translation().norm() << " m";
+}
+
+// Cars driving through the view (the traffic scenario, issue 12) are outliers to the motion of the
+// rig: relative to the town an oncoming car moves 1-2 m a frame and a car ahead 0.3-0.6 m, so a
+// frame estimated from their features would be off by that much. 110 frames at 640 x 200 px: cars
+// ahead, an oncoming stream and two crossing the first corner. (The cars hide part of the town:
+// the worst frame is 47 mm off here, 23 mm on the same street without traffic.)
+TEST(Robustness, MovingCarsAreOutliersToTheMotion)
+{
+  const SyntheticDrive d(110, 640, 200,
+                         [](const SyntheticSequenceOptions& o) { return makeScenarioTrajectory("traffic", o); });
+  ASSERT_FALSE(d.trajectory.traffic.empty());
+  const std::vector<FrameResult> results = d.run();
+  double worst_translation = 0.0;
+  double worst_rotation = 0.0;
+  for (std::size_t i = 1; i < results.size(); ++i)
+  {
+    ASSERT_EQ(results[i].status, TrackingStatus::Ok) << "frame " << i << ": " << results[i].reason;
+    const Eigen::Isometry3d truth = d.ground_truth[i - 1].inverse() * d.ground_truth[i];
+    worst_translation = std::max(worst_translation, translationDistance(results[i].motion, truth));
+    worst_rotation = std::max(worst_rotation, rotationDistanceDeg(results[i].motion, truth));
+  }
+  std::cout << "worst frame: " << worst_translation * 1000.0 << " mm, " << worst_rotation << " deg\n";
+  EXPECT_LT(worst_translation, 0.1);
+  EXPECT_LT(worst_rotation, 0.3);
 }
 
 // ---------------------------------------------------------------------------------------------

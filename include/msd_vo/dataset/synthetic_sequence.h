@@ -5,6 +5,7 @@
 #include "msd_vo/dataset/raw_stereo_rig.h"
 #include "msd_vo/dataset/imu_data.h"
 #include "msd_vo/dataset/synthetic_motion.h"
+#include "msd_vo/dataset/synthetic_traffic.h"
 #include "msd_vo/dataset/synthetic_world.h"
 
 #include <Eigen/Geometry>
@@ -98,6 +99,9 @@ struct SyntheticTrajectory
   /// The same drive at every time (the source of the synthetic IMU); its pose at times[i] is
   /// T_world_left[i] * bodyFromCamera()^T, to rounding.
   std::shared_ptr<const SyntheticMotion> motion;
+  /// Cars driving through the town (the traffic scenario); each frame renders them where they are
+  /// at its time (worldWithTraffic). Empty: a town without traffic.
+  std::vector<TrafficCar> traffic;
 
   /// @brief Poses of the left camera in the frame of camera 0 (KITTI poses.txt convention).
   std::vector<Eigen::Isometry3d> groundTruth() const;
@@ -113,7 +117,7 @@ SyntheticTrajectory makeSyntheticTrajectory(const SyntheticSequenceOptions& opti
 
 /**
  * @brief Builds the town along the trajectory's streets and checks that both cameras keep at
- *        least 0.8 m from every obstacle at every frame.
+ *        least 0.8 m from every obstacle (the traffic included) at every frame.
  * @throws std::runtime_error when a camera comes too close (a bug, or extreme options)
  */
 SyntheticWorld makeSyntheticWorld(const SyntheticSequenceOptions& options, const SyntheticTrajectory& trajectory);
@@ -159,6 +163,7 @@ struct SyntheticSequenceSummary
   double duration = 0.0;              ///< time of the last frame [s]
   std::size_t stationary_frames = 0;  ///< see SyntheticTrajectory
   std::size_t primitives = 0;         ///< boxes and cylinders in the town
+  std::size_t traffic_cars = 0;       ///< cars of the traffic (SyntheticTrajectory::traffic)
   double seconds = 0.0;               ///< wall time taken [s]
 };
 

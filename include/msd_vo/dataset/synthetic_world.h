@@ -118,6 +118,23 @@ struct TownParams
   double parked_car_probability = 0.55;  ///< chance of a parked car at each free place [0..1]
 };
 
+/// @brief A car's shape and paint: the parked cars of SyntheticWorld::makeTown and the traffic.
+struct CarShape
+{
+  double length = 4.3;    ///< [m]
+  double width = 1.8;     ///< [m]
+  double kerb_gap = 0.3;  ///< gap to the kerb when parked [m]
+  double hood = 0.9;      ///< front of the body to the windscreen [m]
+  double trunk = 0.7;     ///< back of the body to the rear window [m]
+  double roof = 1.45;     ///< height of the roof [m]; the body spans 0.5..1 m, the cabin 1 m..roof
+  SurfaceTexture body;
+  SurfaceTexture glass;
+  SurfaceTexture chassis;
+
+  /// @brief A car as makeTown draws its parked ones: 3.8-4.8 m long, 1.65-1.9 m wide, random paint.
+  static CarShape draw(SeededRandom& random);
+};
+
 /// @brief Parameters of the ray-casting renderer.
 struct RenderParams
 {
@@ -176,9 +193,13 @@ public:
   /**
    * @brief Adds an axis-aligned box.
    * @param min_corner, max_corner opposite corners, world frame [m]; min < max in each axis
+   * @param texture_origin the texture's surface coordinates are those of (point - texture_origin):
+   *        zero glues the texture to the world; a moving box (a car of the traffic) passes its own
+   *        position, so its texture moves with it [m]
    * @return its primitive index
    */
-  int addBox(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, const SurfaceTexture& texture);
+  int addBox(const Eigen::Vector3d& min_corner, const Eigen::Vector3d& max_corner, const SurfaceTexture& texture,
+             const Eigen::Vector3d& texture_origin = Eigen::Vector3d::Zero());
 
   /**
    * @brief Adds a vertical cylinder with flat caps.
@@ -189,6 +210,18 @@ public:
    */
   int addCylinder(const Eigen::Vector2d& centre, double radius, double z_min, double z_max,
                   const SurfaceTexture& texture);
+
+  /**
+   * @brief Adds a car: its chassis, body and cabin as three boxes.
+   * @param footprint_lo, footprint_hi corners of the body on the ground, world frame [m]
+   * @param forward the direction the car faces: a world axis, (+-1, 0) or (0, +-1) (the cabin is
+   *        hood from the front, trunk from the back)
+   * @param moving true: the textures are glued to the car (the footprint's centre is their origin),
+   *        so they move with it from one frame's world to the next; false: glued to the world
+   * @throws std::invalid_argument when forward is not a world axis or the footprint is empty
+   */
+  void addCar(const CarShape& car, const Eigen::Vector2d& footprint_lo, const Eigen::Vector2d& footprint_hi,
+              const Eigen::Vector2d& forward, bool moving);
 
   /// @brief Makes the plane z = 0 visible (and solid to rays) with this texture.
   void setGround(const SurfaceTexture& texture);
