@@ -20,6 +20,8 @@ detector:
   min_corners_per_cell: 0
   # FAST non-maximum suppression
   nonmax_suppression: true
+  # 0: absolute thresholds; > 0: they hold for this mean grey and scale with each image's [grey levels]
+  threshold_reference_grey: 0.0
 
 descriptor:
   # descriptor of the corners: msd, gsurf, surf, sift or orb (orb is binary: Hamming distance)

@@ -5,6 +5,7 @@
 #include <opencv2/features2d.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cassert>
 #include <sstream>
 
@@ -63,7 +64,8 @@ std::string DetectorParams::validate() const
       .inRange("detector/max_corners_per_cell", max_corners_per_cell, 1, 100000)
       .rule(min_corners_per_cell >= 0 && min_corners_per_cell <= max_corners_per_cell, "detector/min_corners_per_cell",
             min_corners_per_cell,
-            "must be in [0, detector/max_corners_per_cell = " + ParameterCheck::text(max_corners_per_cell) + "]");
+            "must be in [0, detector/max_corners_per_cell = " + ParameterCheck::text(max_corners_per_cell) + "]")
+      .inRange("detector/threshold_reference_grey", threshold_reference_grey, 0.0, 255.0);
   return check.message();
 }
 
@@ -135,15 +137,25 @@ void FeatureDetector::detect(const cv::Mat& image, int border_px, std::vector<cv
   // One FAST pass over the whole region: cv::FAST costs about twice as much per
   // pixel on a 38x38 ROI as on a full-width strip, so cells are re-run only when
   // they need the low threshold, and then as horizontal runs of such cells.
+  int high = params_.fast_threshold;
+  int low = params_.fast_threshold_low;
+  if (params_.threshold_reference_grey > 0.0)
+  {
+    // FAST compares grey differences with the threshold; a gain g scales them by g, and the mean
+    // grey by the same g, so the scaled thresholds find the same corners.
+    const double scale = cv::mean(image(grid.region))[0] / params_.threshold_reference_grey;
+    high = std::clamp(static_cast<int>(std::lround(high * scale)), 1, 254);
+    low = std::clamp(static_cast<int>(std::lround(low * scale)), 1, high);
+  }
   raw_.clear();
-  fastInRect(image, grid.region, params_.fast_threshold, params_.nonmax_suppression, fast_out_, raw_);
+  fastInRect(image, grid.region, high, params_.nonmax_suppression, fast_out_, raw_);
 
   cell_start_.assign(static_cast<size_t>(cell_count) + 1, 0);
   for (const cv::KeyPoint& kp : raw_)
   {
     ++cell_start_[grid.cellIndex(static_cast<int>(kp.pt.x), static_cast<int>(kp.pt.y)) + 1];
   }
-  const bool can_lower = params_.fast_threshold_low < params_.fast_threshold;
+  const bool can_lower = low < high;
   low_cell_.assign(static_cast<size_t>(cell_count), 0);
   for (int c = 0; c < cell_count; ++c)
   {
@@ -176,7 +188,7 @@ void FeatureDetector::detect(const cv::Mat& image, int border_px, std::vector<cv
         ++i;
       }
       const cv::Rect run = grid.cellRect(j * grid.columns + first) | grid.cellRect(j * grid.columns + i - 1);
-      fastInRect(image, run, params_.fast_threshold_low, params_.nonmax_suppression, fast_out_, candidates_);
+      fastInRect(image, run, low, params_.nonmax_suppression, fast_out_, candidates_);
     }
   }
 

@@ -16,6 +16,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   v.visit("detector/min_corners_per_cell", d.min_corners_per_cell,
           "cells with fewer corners are searched again with fast_threshold_low");
   v.visit("detector/nonmax_suppression", d.nonmax_suppression, "FAST non-maximum suppression");
+  v.visit("detector/threshold_reference_grey", d.threshold_reference_grey,
+          "0: absolute thresholds; > 0: they hold for this mean grey and scale with each image's [grey levels]");
 
   DescriptorParams& m = p.descriptor;
   v.visit("descriptor/type", m.type,

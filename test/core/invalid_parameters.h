@@ -27,6 +27,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "detector/max_corners_per_cell", { "0" } },
     { "detector/min_corners_per_cell", { "-1", "8" } },  // > detector/max_corners_per_cell (7)
     { "detector/nonmax_suppression", {} },
+    { "detector/threshold_reference_grey", { "-1", "256" } },
     { "descriptor/type", { "bogus" } },
     { "descriptor/patch_sizes", { "[]", "[8, 15, 25]", "[25, 15, 9]", "[1, 15, 25]" } },
     { "descriptor/sub_regions", { "0", "10" } },  // > the smallest patch (9)

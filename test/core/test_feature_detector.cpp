@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <map>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -342,6 +343,61 @@ TEST(FeatureDetector, RedetectionSeesCornersOnCellEdges)
     });
     EXPECT_TRUE(found) << "dot at " << dot;
   }
+}
+
+/// Fraction of @p a's corners that @p b has at the same pixel.
+double sharedFraction(const std::vector<cv::KeyPoint>& a, const std::vector<cv::KeyPoint>& b)
+{
+  std::set<std::pair<int, int>> in_b;
+  for (const cv::KeyPoint& k : b)
+    in_b.insert({ static_cast<int>(k.pt.x), static_cast<int>(k.pt.y) });
+  std::size_t shared = 0;
+  for (const cv::KeyPoint& k : a)
+    shared += in_b.count({ static_cast<int>(k.pt.x), static_cast<int>(k.pt.y) });
+  return a.empty() ? 0.0 : static_cast<double>(shared) / a.size();
+}
+
+// An exposure step (the image times 0.7): absolute thresholds lose the corners whose contrast falls
+// below them; thresholds relative to the mean grey find the same corners (up to the 8-bit rounding).
+TEST(FeatureDetector, ThresholdsRelativeToTheMeanGreyFollowAnExposureStep)
+{
+  cv::Mat texture(240, 480, CV_32F);
+  cv::RNG rng(5);
+  rng.fill(texture, cv::RNG::UNIFORM, 0.0, 1.0);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.0);
+  cv::normalize(texture, texture, 60.0, 180.0, cv::NORM_MINMAX);  // cells only partly full at threshold 30
+  cv::Mat bright;
+  cv::Mat dark;
+  texture.convertTo(bright, CV_8U);
+  texture.convertTo(dark, CV_8U, 0.7);
+  const int border = 13;
+  std::vector<cv::KeyPoint> bright_corners;
+  std::vector<cv::KeyPoint> dark_corners;
+
+  DetectorParams absolute;
+  absolute.max_corners_per_cell = 7;
+  FeatureDetector absolute_detector(absolute);
+  absolute_detector.detect(bright, border, bright_corners);
+  absolute_detector.detect(dark, border, dark_corners);
+  const double absolute_shared = sharedFraction(bright_corners, dark_corners);
+
+  DetectorParams relative = absolute;
+  relative.threshold_reference_grey = cv::mean(bright)[0];  // the bright image keeps threshold 30
+  FeatureDetector relative_detector(relative);
+  std::vector<cv::KeyPoint> same_corners;
+  relative_detector.detect(bright, border, same_corners);
+  EXPECT_EQ(same_corners.size(), bright_corners.size()) << "at the reference grey the thresholds are the absolute ones";
+  relative_detector.detect(dark, border, dark_corners);
+  const double relative_shared = sharedFraction(bright_corners, dark_corners);
+  std::printf("corners of the bright image found in the dark one: absolute %.2f, relative %.2f (%zu corners)\n",
+              absolute_shared, relative_shared, bright_corners.size());
+  ASSERT_GT(bright_corners.size(), 300u);
+  EXPECT_LT(absolute_shared, 0.8);
+  EXPECT_GT(relative_shared, 0.9);
+
+  DetectorParams bad;
+  bad.threshold_reference_grey = 300.0;
+  EXPECT_NE(bad.validate().find("detector/threshold_reference_grey"), std::string::npos);
 }
 
 TEST(FeatureDetector, OutputIsDeterministic)

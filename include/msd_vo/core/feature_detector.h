@@ -27,6 +27,10 @@ struct DetectorParams
   int min_corners_per_cell = 0;     ///< below this a cell is re-detected with fast_threshold_low [corners], 0..max;
                                     ///< 0 = off (the default: on KITTI the extra corners cost ~3 ms a frame)
   bool nonmax_suppression = true;   ///< FAST non-maximum suppression (3x3, on the FAST score) [on/off]
+  /// 0 (the default): the thresholds are absolute. > 0: they are meant for an image of this mean
+  /// grey and scale with each image's mean grey (over the detection region), so that a change of
+  /// exposure or gain finds the same corners [grey levels], 0..255
+  double threshold_reference_grey = 0.0;
 
   /**
    * @brief Checks the ranges and the relations between the fields.
@@ -88,7 +92,9 @@ struct DetectionGrid
  * min_corners_per_cell corners with fast_threshold_low (FAST on the cell padded
  * by 3 px, so the circle test sees real pixels; horizontally adjacent such cells
  * share one FAST call; the re-detected corners replace the cell's corners), and
- * keeps the max_corners_per_cell strongest of each cell.
+ * keeps the max_corners_per_cell strongest of each cell. With threshold_reference_grey both
+ * thresholds are first scaled by (the region's mean grey / threshold_reference_grey), rounded and
+ * kept in 1..254 (the low one at most the high one).
  *
  * Note that OpenCV's non-maximum suppression is strict: a plateau of equal
  * scores (e.g. the corner of a flat-shaded square in a synthetic image) yields
