@@ -238,6 +238,10 @@ protected:
   /// Publishes rejected frames, then good ones: no odometry for the rejected, odometry again after.
   void expectRejectedThenRecovered(const FrameFaults& faults, const std::string& reason_part)
   {
+    // The recorder subscribes to /rosout anew in each test: the node's ERROR must not come before
+    // its connection (this process and the odometry's both publish there).
+    ASSERT_TRUE(waitFor([&] { return outputs_.rosout_sub.getNumPublishers() >= 2; }))
+        << "/rosout did not connect";
     const ros::Time before = publishFrames(2);
     ASSERT_TRUE(waitForInfo(before));
     const ros::Time last_bad = publishFrames(4, faults);
@@ -254,7 +258,9 @@ protected:
       }
       EXPECT_TRUE(named) << "no ~info with status invalid_input and a reason containing '" << reason_part << "'";
     }
-    EXPECT_TRUE(logContains(rosgraph_msgs::Log::ERROR, reason_part)) << "no ERROR naming '" << reason_part << "'";
+    // /rosout is published from its own thread of the node: it may come after ~info.
+    EXPECT_TRUE(waitFor([&] { return logContains(rosgraph_msgs::Log::ERROR, reason_part); }, 5.0))
+        << "no ERROR naming '" << reason_part << "' within 5 s";
     publishFrames(3);
     EXPECT_TRUE(waitFor([&] { return odometryAfter(last_bad).size() >= 2; }))
         << "no odometry after good frames came back";
