@@ -12,8 +12,9 @@ namespace msd_vo
 /**
  * @brief A named way of moving the rig through the synthetic town (make_synthetic_sequence --scenario).
  *
- * A scenario makes the whole SyntheticTrajectory (streets, frame poses, continuous motion) from the
- * sequence options; it may also set the town around its streets (adjust, e.g. the highway's open
+ * A scenario makes the whole SyntheticTrajectory (streets, frame poses, continuous motion and,
+ * for "traffic", the cars driving through the town, msd_vo/sim/traffic.h) from the sequence
+ * options; it may also set the town around its streets (adjust, e.g. the highway's open
  * roadside), while the cameras, the photometric effects and the IMU noise stay those of the
  * options. To add one: write its make function and add a row to the table in scenarios.cpp.
  */
