@@ -12,11 +12,11 @@ namespace msd_vo
 /**
  * @brief Parameters of the corner detector (FAST 9/16 spread over a grid).
  *
- * Defaults are tuned on KITTI (1242x375, kitti_raw_0001 left images, border
- * 13 px): 1840-2185 corners per image (median 1951), 249 of the 270 cells hold
- * corners, about 1.2 ms per image. With a high threshold of 30 instead of 20,
- * 93 % of the corners are the same (the cap keeps the strongest anyway) and
- * detection is 16 % faster; weak cells are re-run at 10.
+ * Defaults chosen on KITTI (1242x375, kitti_raw_0001, border 13 px): threshold
+ * 30, at most 7 corners per 40 px cell, no re-detection of weak cells; that gives
+ * 910-1109 left corners a frame (median 1024, the stats CSV of kitti_odometry).
+ * Re-detection at 10 (min_corners_per_cell > 0) also fills the low-texture cells
+ * (sky, road) at about 3 ms a frame more.
  */
 struct DetectorParams
 {
