@@ -340,6 +340,14 @@ StereoCamera SyntheticSequenceOptions::kittiCamera()
   return camera;
 }
 
+void SyntheticSequenceOptions::cropImages(int new_width, int new_height)
+{
+  camera.cx -= 0.5 * (width - new_width);
+  camera.cy -= 0.5 * (height - new_height);
+  width = new_width;
+  height = new_height;
+}
+
 std::string SyntheticSequenceOptions::validate() const
 {
   if (raw && !raw_camera.validate().empty())

@@ -42,10 +42,7 @@ struct SyntheticDrive
   /// of msd_vo/sim/scenarios.h: the test then links msd_vo_sim).
   SyntheticDrive(int frames, int width, int height, const TrajectoryMaker& make)
   {
-    options.width = width;
-    options.height = height;
-    options.camera.cx -= 0.5 * (1241 - options.width);
-    options.camera.cy -= 0.5 * (376 - options.height);
+    options.cropImages(width, height);
     options.frames = frames;
     options.trajectory.stop_frames = 0;
     trajectory = make(options);

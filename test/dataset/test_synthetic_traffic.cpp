@@ -113,10 +113,7 @@ SyntheticSequenceOptions smallOptions(int frames)
 {
   SyntheticSequenceOptions options;
   options.frames = frames;
-  options.width = 320;
-  options.height = 120;
-  options.camera.cx -= 0.5 * (1241 - options.width);
-  options.camera.cy -= 0.5 * (376 - options.height);
+  options.cropImages(320, 120);
   return options;
 }
 

@@ -299,10 +299,7 @@ TEST(SyntheticWorld, StreetViewsAgreeWithGroundTruthToSubPixel)
 {
   SyntheticSequenceOptions options;
   options.frames = 40;
-  options.width = 640;
-  options.height = 200;
-  options.camera.cx -= 0.5 * (1241 - options.width);
-  options.camera.cy -= 0.5 * (376 - options.height);
+  options.cropImages(640, 200);
   options.photometric.enabled = false;
   options.render.threads = 2;
   const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
@@ -384,10 +381,7 @@ TEST(SyntheticWorld, RenderingIsDeterministicAndIndependentOfThreads)
 {
   SyntheticSequenceOptions options;
   options.frames = 5;
-  options.width = 320;
-  options.height = 120;
-  options.camera.cx -= 0.5 * (1241 - options.width);
-  options.camera.cy -= 0.5 * (376 - options.height);
+  options.cropImages(320, 120);
   const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
   options.render.threads = 1;
   const SyntheticWorld single = makeSyntheticWorld(options, trajectory);

@@ -74,11 +74,8 @@ struct Drive
 
   Drive()
   {
-    options.width = kWidth;
-    options.height = kHeight;
+    options.cropImages(kWidth, kHeight);
     options.frames = kFrames;
-    options.camera.cx -= 0.5 * (1241 - kWidth);
-    options.camera.cy -= 0.5 * (376 - kHeight);
     trajectory = msd_vo::makeScenarioTrajectory("fast_turns", options);
     const msd_vo::SyntheticWorld world = msd_vo::makeSyntheticWorld(options, trajectory);
     left.resize(kFrames);

@@ -70,11 +70,8 @@ struct SyntheticFrames
 
   SyntheticFrames(int width, int height, int frames)
   {
-    options.width = width;
-    options.height = height;
+    options.cropImages(width, height);
     options.frames = frames;
-    options.camera.cx -= 0.5 * (1241 - width);
-    options.camera.cy -= 0.5 * (376 - height);
     const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
     const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
     left.resize(static_cast<std::size_t>(frames));

@@ -82,6 +82,13 @@ struct SyntheticSequenceOptions
   static StereoCamera kittiCamera();
 
   /**
+   * @brief Cuts the images to @p new_width x @p new_height px from their middle: the principal
+   *        point moves with the cut, the focal length and the baseline stay (a smaller view of
+   *        the same camera, e.g. for fast tests).
+   */
+  void cropImages(int new_width, int new_height);
+
+  /**
    * @brief Checks every field.
    * @return empty when valid, otherwise a sentence naming the bad value.
    */
