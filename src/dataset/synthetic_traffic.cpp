@@ -71,18 +71,19 @@ SyntheticWorld worldWithTraffic(const SyntheticWorld& world, const std::vector<T
   return moment;
 }
 
+double carClearance(const TrafficCar& car, double t, const Eigen::Vector2d& xy)
+{
+  const std::optional<TrafficCarPlacement> placement = placeTrafficCar(car, t);
+  if (!placement)
+    return std::numeric_limits<double>::infinity();
+  return (placement->lo - xy).cwiseMax(xy - placement->hi).cwiseMax(Eigen::Vector2d::Zero()).norm();
+}
+
 double trafficClearance(const std::vector<TrafficCar>& traffic, double t, const Eigen::Vector2d& xy)
 {
   double nearest = std::numeric_limits<double>::infinity();
   for (const TrafficCar& car : traffic)
-  {
-    if (const std::optional<TrafficCarPlacement> placement = placeTrafficCar(car, t))
-    {
-      const Eigen::Vector2d outside =
-          (placement->lo - xy).cwiseMax(xy - placement->hi).cwiseMax(Eigen::Vector2d::Zero());
-      nearest = std::min(nearest, outside.norm());
-    }
-  }
+    nearest = std::min(nearest, carClearance(car, t, xy));
   return nearest;
 }
 

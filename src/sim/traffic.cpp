@@ -67,14 +67,13 @@ struct CameraTrack
 
 bool keepsClear(const TrafficCar& car, const CameraTrack& track, double min_clearance)
 {
-  const std::vector<TrafficCar> alone = { car };
   for (std::size_t step = 0; step < track.steps(); ++step)
   {
     double t = 0.0;
     Eigen::Vector2d left;
     Eigen::Vector2d right;
     track.at(step, t, left, right);
-    if (std::min(trafficClearance(alone, t, left), trafficClearance(alone, t, right)) < min_clearance)
+    if (std::min(carClearance(car, t, left), carClearance(car, t, right)) < min_clearance)
       return false;
   }
   return true;

@@ -51,6 +51,10 @@ std::optional<TrafficCarPlacement> placeTrafficCar(const TrafficCar& car, double
  */
 SyntheticWorld worldWithTraffic(const SyntheticWorld& world, const std::vector<TrafficCar>& traffic, double t);
 
+/// @brief Distance on the ground from @p xy to @p car at time @p t [m]; infinity when the car
+///        is not on its route then.
+double carClearance(const TrafficCar& car, double t, const Eigen::Vector2d& xy);
+
 /// @brief Distance on the ground from @p xy to the nearest car of @p traffic at time @p t [m];
 ///        infinity when no car is on its route.
 double trafficClearance(const std::vector<TrafficCar>& traffic, double t, const Eigen::Vector2d& xy);
