@@ -232,6 +232,21 @@ protected:
     return out;
   }
 
+  /// The first ~info of @p stamp; when none came, one with status "(no ~info)" and ok false, so
+  /// that a missing answer fails the checks that follow instead of crashing the program.
+  msd_vo::OdometryInfo infoAt(const ros::Time& stamp)
+  {
+    const std::vector<msd_vo::OdometryInfo> infos = infosAt(stamp);
+    if (!infos.empty())
+      return infos.front();
+    msd_vo::OdometryInfo missing;
+    missing.header.stamp = stamp;
+    missing.status = "(no ~info)";
+    missing.reason = "no ~info was received for this stamp";
+    missing.ok = false;
+    return missing;
+  }
+
   std::vector<nav_msgs::Odometry> odometryAt(const ros::Time& stamp)
   {
     std::lock_guard<std::mutex> lock(outputs_.mutex);
@@ -336,8 +351,8 @@ protected:
       EXPECT_TRUE(odometryAt(t).empty()) << "odometry was published for a rejected set at " << t;
     }
     if (!stamps.empty())
-      std::printf("  ~info: %s: %s\n", infosAt(stamps.back()).front().status.c_str(),
-                  infosAt(stamps.back()).front().reason.c_str());
+      std::printf("  ~info: %s: %s\n", infoAt(stamps.back()).status.c_str(),
+                  infoAt(stamps.back()).reason.c_str());
     recover(0, "rejected sets");
   }
 
@@ -347,13 +362,13 @@ protected:
   {
     // The last set tracked, the one before it answered: the core's last good motion is known.
     recover(0, "the previous test");
-    for (int i = 0; i < kMaxRecoveryFrames && !infosAt(step()).front().ok; ++i)
+    for (int i = 0; i < kMaxRecoveryFrames && !infoAt(step()).ok; ++i)
     {}
     nav_msgs::Odometry before, last_good;
     const ros::Time t_last = stamp_;
     ASSERT_TRUE(waitForOdometry(t_last - ros::Duration(kFrameStep), before));
     ASSERT_TRUE(waitForOdometry(t_last, last_good));
-    ASSERT_TRUE(infosAt(t_last).front().ok);
+    ASSERT_TRUE(infoAt(t_last).ok);
     // The core extrapolates with its last good frame-to-frame motion, at equal time steps unchanged.
     const Eigen::Isometry3d motion = toEigen(before.pose.pose).inverse() * toEigen(last_good.pose.pose);
     Eigen::Isometry3d expected = toEigen(last_good.pose.pose);
@@ -385,7 +400,7 @@ protected:
       EXPECT_LT(angleOf(pose.inverse() * expected), 1e-4);
     }
     std::printf("  ~info: %s: %s; pose within %.2g m of the extrapolation\n",
-                infosAt(stamps.back()).front().status.c_str(), infosAt(stamps.back()).front().reason.c_str(),
+                infoAt(stamps.back()).status.c_str(), infoAt(stamps.back()).reason.c_str(),
                 largest_deviation);
     recover(0, "lost tracking");
   }
@@ -455,7 +470,7 @@ std::unique_ptr<tf2_ros::StaticTransformBroadcaster> RobustnessTest::static_broa
 TEST_F(RobustnessTest, GoodFramesAreTracked)
 {
   const ros::Time first = step();
-  EXPECT_EQ(infosAt(first).front().status, "first_frame");
+  EXPECT_EQ(infoAt(first).status, "first_frame");
   recover(3, "the first frame");
   std::printf("manager %s: pid %d, VmRSS %ld kB\n", manager_.c_str(), pid_, procStatusKb(pid_, "VmRSS"));
 }
@@ -659,7 +674,7 @@ TEST_F(RobustnessTest, ZeroKWithValidPIsTracked)
     });
     nav_msgs::Odometry odometry;
     EXPECT_TRUE(waitForOdometry(t, odometry)) << "K = 0 with a valid P must be used (P is the calibration)";
-    ok += infosAt(t).front().ok;
+    ok += infoAt(t).ok;
   }
   EXPECT_GE(ok, 3) << "K = 0 with a valid P: tracking must go on";
 }
@@ -677,7 +692,7 @@ TEST_F(RobustnessTest, DistortionWarnsOnceAndIsTracked)
     });
     nav_msgs::Odometry odometry;
     EXPECT_TRUE(waitForOdometry(t, odometry)) << "non-zero D only warns: the images are taken as rectified";
-    ok += infosAt(t).front().ok;
+    ok += infoAt(t).ok;
   }
   EXPECT_GE(ok, 4);
   EXPECT_TRUE(waitFor([&] { return countLog(mark, rosgraph_msgs::Log::WARN, "non-zero distortion") > 0; }, 2.0)) << "no"
@@ -771,7 +786,7 @@ TEST_F(RobustnessTest, GapOfSecondsKeepsThePoseSane)
   const ros::Time t = step();
   nav_msgs::Odometry after;
   ASSERT_TRUE(waitForOdometry(t, after)) << "no odometry after a gap of 5 s";
-  const msd_vo::OdometryInfo info = infosAt(t).front();
+  const msd_vo::OdometryInfo info = infoAt(t);
   const SyntheticFrames& seq = sequence();
   const Eigen::Isometry3d truth = seq.ground_truth[static_cast<std::size_t>(index_before)].inverse() *
                                   seq.ground_truth[static_cast<std::size_t>(last_index_)];
@@ -937,7 +952,7 @@ TEST_F(RobustnessTest, TextureLossFollowsTheExtrapolationAndResumes)
   {
     ASSERT_TRUE(waitForOdometry(stamps[i], odometry[i])) << "no odometry for frame " << i;
     pose[i] = toEigen(odometry[i].pose.pose);
-    info[i] = infosAt(stamps[i]).front();
+    info[i] = infoAt(stamps[i]);
   }
   std::printf("  frame status            x [m]   z [m]  truth x  truth z  cov xx [m^2]\n");
   for (std::size_t i = 0; i < stamps.size(); ++i)
