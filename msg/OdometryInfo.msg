@@ -24,6 +24,8 @@ string window_reason       # why the window kept the frame-to-frame estimate (em
 int32 window_keyframes     # keyframes in the solved window
 int32 window_points        # points in the solved window
 int32 window_iterations    # solver iterations
+int32 window_rejected_tracks  # tracks that left the window after it: their reprojection error exceeded
+                              # window/outlier_threshold_px
 float64 track_age_mean     # mean track age of the inliers: frames a feature was matched through, this one
                            # included (2: seen in the reference frame and now)
 float64 track_age_median   # median track age of the inliers

@@ -1,5 +1,10 @@
 #include "msd_vo/core/sliding_window.h"
 
+#include "msd_vo/core/stereo_reprojection_cost.h"
+
+#include <algorithm>
+#include <iterator>
+
 namespace msd_vo
 {
 
@@ -11,6 +16,17 @@ void SlidingWindow::clear()
 {
   keyframes_.clear();
   tracks_.clear();
+  rejected_.clear();
+  keyframe_count_ = 0;
+}
+
+bool SlidingWindow::accepted(int track)
+{
+  auto found = rejected_.find(track);
+  if (found == rejected_.end())
+    return true;
+  found->second = keyframe_count_;
+  return false;
 }
 
 void SlidingWindow::restart(const Eigen::Isometry3d& pose)
@@ -22,7 +38,7 @@ void SlidingWindow::restart(const Eigen::Isometry3d& pose)
 
 void SlidingWindow::observeNewest(const TrackObservation& observation)
 {
-  if (keyframes_.empty())
+  if (keyframes_.empty() || !accepted(observation.track))
     return;
   keyframes_.back().observations.push_back(observation);
   ++tracks_[observation.track].observations;
@@ -30,11 +46,18 @@ void SlidingWindow::observeNewest(const TrackObservation& observation)
 
 void SlidingWindow::addKeyframe(const Eigen::Isometry3d& pose, const std::vector<TrackObservation>& observations)
 {
+  ++keyframe_count_;
   keyframes_.emplace_back();
   keyframes_.back().pose = pose;
-  keyframes_.back().observations = observations;
   for (const TrackObservation& o : observations)
+  {
+    if (!accepted(o.track))
+      continue;
+    keyframes_.back().observations.push_back(o);
     ++tracks_[o.track].observations;
+  }
+  for (auto it = rejected_.begin(); it != rejected_.end();)
+    it = keyframe_count_ - it->second > params_.window_size ? rejected_.erase(it) : std::next(it);
   while (static_cast<int>(keyframes_.size()) > params_.window_size)
     dropOldest();
 }
@@ -102,7 +125,43 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
     track.point = solution.points[i];
     track.has_point = true;
   }
+  if (params_.outlier_threshold_px > 0.0)
+    solution.rejected_tracks = rejectOutlierTracks(camera, solution);
   return solution;
+}
+
+int SlidingWindow::rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution)
+{
+  std::vector<char> outlier(problem_tracks_.size(), 0);
+  const double threshold2 = params_.outlier_threshold_px * params_.outlier_threshold_px;
+  for (const WindowObservation& o : problem_.observations)
+  {
+    const Eigen::Vector3d p = solution.poses[o.keyframe].inverse() * solution.points[o.point];
+    const bool bad = !(p.z() > StereoReprojectionCost::kMinDepth) ||
+                     (camera.projectLeft(p) - o.left).squaredNorm() + (camera.projectRight(p) - o.right).squaredNorm() >
+                         threshold2;
+    outlier[o.point] = outlier[o.point] || bad;
+  }
+  int rejected = 0;
+  for (std::size_t i = 0; i < outlier.size(); ++i)
+  {
+    if (!outlier[i])
+      continue;
+    const int id = problem_tracks_[i];
+    rejected_[id] = keyframe_count_;
+    tracks_.erase(id);
+    ++rejected;
+  }
+  if (rejected == 0)
+    return 0;
+  for (Keyframe& keyframe : keyframes_)
+  {
+    auto& observations = keyframe.observations;
+    observations.erase(std::remove_if(observations.begin(), observations.end(),
+                                      [this](const TrackObservation& o) { return rejected_.count(o.track) > 0; }),
+                       observations.end());
+  }
+  return rejected;
 }
 
 void SlidingWindow::setPatch(int track, const cv::Mat& patch)
@@ -116,6 +175,16 @@ cv::Mat SlidingWindow::patch(int track) const
 {
   auto found = tracks_.find(track);
   return found == tracks_.end() ? cv::Mat() : found->second.patch;
+}
+
+bool SlidingWindow::refinedPoint(int track, Eigen::Vector3d* point, int* observations) const
+{
+  auto found = tracks_.find(track);
+  if (found == tracks_.end() || !found->second.has_point)
+    return false;
+  *point = found->second.point;
+  *observations = found->second.observations;
+  return true;
 }
 
 void SlidingWindow::transform(const Eigen::Isometry3d& new_from_old)

@@ -710,6 +710,7 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
     result.window_keyframes = window_->keyframes();
     result.window_points = static_cast<int>(solution.points.size());
     result.window_iterations = solution.iterations;
+    result.window_rejected_tracks = solution.rejected_tracks;
     if (solution.status == WindowStatus::Refined)
     {
       *pose = orthonormalized(solution.poses.back());

@@ -355,6 +355,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.window_keyframes = result.window_keyframes;
   info.window_points = result.window_points;
   info.window_iterations = result.window_iterations;
+  info.window_rejected_tracks = result.window_rejected_tracks;
   info.track_age_mean = result.track_age_mean;
   info.track_age_median = result.track_age_median;
   info.corners_left = result.counts.corners_left;

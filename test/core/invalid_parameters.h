@@ -78,6 +78,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "window/window_size", { "0", "101" } },
     { "window/anchor_tracks", {} },
     { "window/prefer_tracked", {} },
+    { "window/outlier_threshold_px", { "-1", "1001" } },
     { "window/loss", { "bogus" } },
     { "window/loss_scale_px", { "0" } },
     { "window/max_iterations", { "0" } },

@@ -293,6 +293,61 @@ TEST(SlidingWindow, KeepsTheLastKeyframesAndTheirTracks)
   EXPECT_EQ(window.tracks(), 0);
 }
 
+TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
+{
+  // KnownWindow's five keyframes and 150 static points as tracks 0..149, and track 150, a point
+  // that moves 0.4 m sideways from one keyframe to the next (a car crossing at 4 m/s, 10 Hz).
+  const KnownWindow scene(150, 0.0);
+  WindowParams params = windowParams();
+  params.outlier_threshold_px = 2.0;
+  const int moving = 150;
+  auto observations = [&](int f) {
+    std::vector<TrackObservation> out;
+    for (int i = 0; i <= moving; ++i)
+    {
+      const Eigen::Vector3d world = i < moving ? scene.truth.points[i] : Eigen::Vector3d(0.4 * f, 0.0, 20.0);
+      const Eigen::Vector3d p = scene.truth.poses[f].inverse() * world;
+      out.push_back(TrackObservation{ i, scene.camera.projectLeft(p), scene.camera.projectRight(p) });
+    }
+    return out;
+  };
+  for (const double threshold : { 0.0, 2.0 })
+  {
+    params.outlier_threshold_px = threshold;
+    SlidingWindow window(params);
+    window.restart(scene.truth.poses[0]);
+    for (const TrackObservation& o : observations(0))
+      window.observeNewest(o);
+    for (int f = 1; f < 5; ++f)
+      window.addKeyframe(scene.truth.poses[f], observations(f));
+    ASSERT_EQ(window.tracks(), 151);
+    const WindowSolution solution = window.refine(scene.camera);
+    ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
+    Eigen::Vector3d point;
+    int seen = 0;
+    if (threshold == 0.0)
+    {
+      EXPECT_EQ(solution.rejected_tracks, 0);
+      EXPECT_EQ(window.tracks(), 151);
+      EXPECT_TRUE(window.refinedPoint(moving, &point, &seen));
+      continue;
+    }
+    EXPECT_EQ(solution.rejected_tracks, 1) << "only the moving point should leave the window";
+    EXPECT_EQ(window.tracks(), 150);
+    EXPECT_FALSE(window.refinedPoint(moving, &point, &seen));
+    ASSERT_TRUE(window.refinedPoint(0, &point, &seen));
+    EXPECT_EQ(seen, 5);
+    // Later observations of the rejected track are ignored while it is still offered...
+    window.addKeyframe(scene.truth.poses[4], { TrackObservation{ moving, { 600, 180 }, { 560, 180 } } });
+    EXPECT_EQ(window.tracks(), 150);
+    // ... and its id is forgotten once it has not been offered for window_size keyframes.
+    for (int k = 0; k <= params.window_size; ++k)
+      window.addKeyframe(scene.truth.poses[4], {});
+    window.addKeyframe(scene.truth.poses[4], { TrackObservation{ moving, { 600, 180 }, { 560, 180 } } });
+    EXPECT_EQ(window.tracks(), 1);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The window in the pipeline.
 

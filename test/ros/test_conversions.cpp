@@ -508,6 +508,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowAndTheTrackAges)
   result.window_keyframes = 8;
   result.window_points = 412;
   result.window_iterations = 6;
+  result.window_rejected_tracks = 4;
   result.track_age_mean = 3.25;
   result.track_age_median = 3.0;
   const msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
@@ -516,6 +517,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowAndTheTrackAges)
   EXPECT_EQ(info.window_keyframes, 8);
   EXPECT_EQ(info.window_points, 412);
   EXPECT_EQ(info.window_iterations, 6);
+  EXPECT_EQ(info.window_rejected_tracks, 4);
   EXPECT_DOUBLE_EQ(info.track_age_mean, 3.25);
   EXPECT_DOUBLE_EQ(info.track_age_median, 3.0);
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).window_status, "off");

@@ -112,6 +112,7 @@ struct FrameResult
   int window_keyframes = 0;   ///< keyframes in the solved window [count]
   int window_points = 0;      ///< points in the solved window [count]
   int window_iterations = 0;  ///< solver iterations [count]
+  int window_rejected_tracks = 0;  ///< tracks that left the window after it (window/outlier_threshold_px) [count]
   /// Track age of the inliers: the number of frames a feature has been matched through, counted
   /// over the chain of reference frames, this frame included (2: seen in the reference and now).
   double track_age_mean = 0.0;

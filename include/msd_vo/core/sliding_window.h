@@ -57,7 +57,8 @@ public:
 
   /**
    * @brief Solves the window; when it is Refined, the keyframe poses and track points take the
-   *        refined values, otherwise nothing changes.
+   *        refined values and the tracks that do not fit them leave the window
+   *        (WindowParams::outlier_threshold_px), otherwise nothing changes.
    */
   WindowSolution refine(const StereoCamera& camera);
 
@@ -70,6 +71,12 @@ public:
 
   /// @brief The patch given to setPatch() for @p track; empty when there is none.
   cv::Mat patch(int track) const;
+
+  /**
+   * @brief The refined point of @p track (world frame) and how many window keyframes observed it.
+   * @return false when the track is not in the window or has no refined point yet
+   */
+  bool refinedPoint(int track, Eigen::Vector3d* point, int* observations) const;
 
   /// @brief Moves every pose and point: world_new = @p new_from_old * world_old (setPose()).
   void transform(const Eigen::Isometry3d& new_from_old);
@@ -98,11 +105,19 @@ private:
   };
 
   void dropOldest();
+  /// Removes every track with an observation beyond outlier_threshold_px of @p solution; returns how many.
+  int rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution);
+  /// False for a track that was rejected (its observation is dropped); keeps the rejection alive.
+  bool accepted(int track);
 
   WindowParams params_;
   WindowBundleAdjuster adjuster_;
   std::deque<Keyframe> keyframes_;
   std::unordered_map<int, Track> tracks_;
+  /// Tracks that failed the outlier test: id -> keyframe_count_ when last offered. An id is
+  /// forgotten once it has not been offered for window_size keyframes.
+  std::unordered_map<int, long> rejected_;
+  long keyframe_count_ = 0;  ///< keyframes added since clear()
   // Per refine(), reused.
   WindowProblem problem_;
   std::vector<int> problem_tracks_;  ///< track id of each problem point

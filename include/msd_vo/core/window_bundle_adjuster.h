@@ -28,6 +28,10 @@ struct WindowParams
   /// Bucketing keeps the already tracked matches of a block first (the longest tracks first), the
   /// most similar ones after them, so that tracks grow longer.
   bool prefer_tracked = false;
+  /// After a refinement, a track with an observation whose stereo reprojection error (norm of the
+  /// 4 residuals) exceeds this leaves the window for good, every observation of it, and later ones
+  /// are ignored: a moving object or a match that jumped to another point [px]; 0 keeps every track.
+  double outlier_threshold_px = 0.0;
   std::string loss = "cauchy";     ///< robust loss of the reprojection error: huber, cauchy or none
   double loss_scale_px = 1.0;     ///< scale of the robust loss [px]
   int max_iterations = 10;        ///< Levenberg-Marquardt iterations per refinement [count]
@@ -84,6 +88,7 @@ struct WindowSolution
   Covariance6d motion_covariance = Covariance6d::Identity();
   bool has_covariance = false;
   int iterations = 0;           ///< solver iterations [count]
+  int rejected_tracks = 0;      ///< tracks removed after it (WindowParams::outlier_threshold_px) [count]
   double initial_rms_px = 0.0;  ///< RMS reprojection residual before [px]
   double final_rms_px = 0.0;    ///< and after [px]
 };
