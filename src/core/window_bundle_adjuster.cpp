@@ -195,9 +195,10 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
   if (!finiteProblem(input))
     return failed(solution, WindowStatus::NotFinite, "a pose, point or observation of the window is not finite");
   // Solved in world coordinates. Solving in the oldest keyframe's frame (the same problem, and
-  // setPose() would then move the result exactly rigidly) made the solver stop converging on
-  // kitti_raw_0001 from frame 37, on kitti_odom06_0050 and on the synthetic street (README,
-  // Sliding window); not understood yet.
+  // setPose() would then move the result exactly rigidly) once made the solver stop converging:
+  // the change of frame with Isometry3d::inverse() (a transpose) and back tripled the stored
+  // rotations' distance from SO(3) every window (README, Sliding window). Orthonormalising the
+  // oldest pose first fixes that; not switched over yet.
   const WindowProblem& problem = input;
 
   // Every point needs two observations, the newest keyframe enough of them.
