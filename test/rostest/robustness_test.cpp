@@ -351,8 +351,10 @@ protected:
       EXPECT_TRUE(odometryAt(t).empty()) << "odometry was published for a rejected set at " << t;
     }
     if (!stamps.empty())
-      std::printf("  ~info: %s: %s\n", infoAt(stamps.back()).status.c_str(),
-                  infoAt(stamps.back()).reason.c_str());
+    {
+      const msd_vo::OdometryInfo last = infoAt(stamps.back());
+      std::printf("  ~info: %s: %s\n", last.status.c_str(), last.reason.c_str());
+    }
     recover(0, "rejected sets");
   }
 
@@ -399,9 +401,9 @@ protected:
       EXPECT_LT(deviation, 1e-3) << "the pose left the constant-velocity extrapolation at " << t;
       EXPECT_LT(angleOf(pose.inverse() * expected), 1e-4);
     }
-    std::printf("  ~info: %s: %s; pose within %.2g m of the extrapolation\n",
-                infoAt(stamps.back()).status.c_str(), infoAt(stamps.back()).reason.c_str(),
-                largest_deviation);
+    const msd_vo::OdometryInfo last = infoAt(stamps.back());
+    std::printf("  ~info: %s: %s; pose within %.2g m of the extrapolation\n", last.status.c_str(),
+                last.reason.c_str(), largest_deviation);
     recover(0, "lost tracking");
   }
 
