@@ -29,6 +29,23 @@ namespace msd_vo
 // search look at candidates that can pass the stereo row constraint or the temporal window
 // first. The candidates are then ranked by the full descriptor distance (plus the same row
 // term), so the ratio test and the match choice see the whole descriptor.
+namespace
+{
+
+/// FLANN's squared L2 with OpenCV's vectorised kernel: cvflann::L2 sums one element after the other
+/// (and would stop early at a worst distance the kd-tree never passes), about twice as slow on the
+/// 37-D keys.
+struct VectorisedL2 : cvflann::L2<float>
+{
+  template <typename Iterator1, typename Iterator2>
+  ResultType operator()(Iterator1 a, Iterator2 b, size_t size, ResultType /*worst_dist*/ = -1) const
+  {
+    return cv::hal::normL2Sqr_(&a[0], &b[0], static_cast<int>(size));
+  }
+};
+
+}  // namespace
+
 struct CircleMatcher::Index
 {
   Index(const cv::Mat& keys, int trees, int checks)
@@ -39,7 +56,7 @@ struct CircleMatcher::Index
   }
 
   cvflann::Matrix<float> data;
-  cvflann::KDTreeIndex<cvflann::L2<float>> tree;
+  cvflann::KDTreeIndex<VectorisedL2> tree;
   const cvflann::SearchParams search;  // built once: it is a map of named values
 };
 
@@ -135,7 +152,7 @@ bool CircleMatcher::bestMatch(const float* query, float row, Admissible admissib
   {
     const int train = knn_indices_[i];
     const float dy = weight * (left_cur_->keypoints[train].pt.y - row);
-    ranked_[i] = { cv::normL2Sqr(query, left_cur_->descriptors.ptr<float>(train), dims) + dy * dy, train };
+    ranked_[i] = { cv::hal::normL2Sqr_(query, left_cur_->descriptors.ptr<float>(train), dims) + dy * dy, train };
   }
   std::sort(ranked_.begin(), ranked_.begin() + k);
   for (int i = 0; i < k; ++i)
@@ -239,7 +256,7 @@ float CircleMatcher::squaredDistance(const cv::Mat& da, int a, const cv::Mat& db
     const float d = static_cast<float>(cv::hal::normHamming(da.ptr<uchar>(a), db.ptr<uchar>(b), da.cols));
     return d * d;
   }
-  return cv::normL2Sqr(da.ptr<float>(a), db.ptr<float>(b), da.cols);
+  return cv::hal::normL2Sqr_(da.ptr<float>(a), db.ptr<float>(b), da.cols);
 }
 
 void CircleMatcher::indexRight(const ImageFeatures& right, double cell_px)

@@ -25,31 +25,6 @@ bool inside(const cv::Mat& image, const cv::Point& p, int margin)
   return p.x - margin >= 0 && p.y - margin >= 0 && p.x + margin < image.cols && p.y + margin < image.rows;
 }
 
-// Zero-mean SSD between the anchor patch and the target patch at p: insensitive to the
-// brightness offset between cameras and frames (exposure), which plain SSD is not.
-double zeroMeanSsd(const cv::Mat& anchor, const cv::Point& a, const cv::Mat& target, const cv::Point& p, int r)
-{
-  int sum_a = 0;
-  int sum_t = 0;
-  int sum_sq = 0;
-  for (int dy = -r; dy <= r; ++dy)
-  {
-    const uchar* row_a = anchor.ptr<uchar>(a.y + dy) + a.x;
-    const uchar* row_t = target.ptr<uchar>(p.y + dy) + p.x;
-    for (int dx = -r; dx <= r; ++dx)
-    {
-      const int va = row_a[dx];
-      const int vt = row_t[dx];
-      sum_a += va;
-      sum_t += vt;
-      sum_sq += (va - vt) * (va - vt);
-    }
-  }
-  const double n = (2 * r + 1) * (2 * r + 1);
-  const double mean_diff = (sum_a - sum_t) / n;
-  return sum_sq - n * mean_diff * mean_diff;
-}
-
 // Vertex of the parabola through (-1, c_minus), (0, c_zero), (1, c_plus); 0 when not convex.
 double parabolaVertex(double c_minus, double c_zero, double c_plus)
 {
@@ -66,22 +41,79 @@ SubpixelRefiner::SubpixelRefiner(const RefinementParams& params) : params_(param
 {
 }
 
+namespace
+{
+
+// Zero-mean SSD of a (2r+1)^2 patch (row by row, grey sum patch_sum) against the patch of target
+// centred at p: insensitive to the brightness offset between cameras and frames (exposure), which
+// plain SSD is not. Integer sums, so the order of summation does not matter. kRadius > 0 fixes the
+// radius at compile time (fully unrolled rows, the default 3 px is most of the match stage's
+// refinement time); 0 takes it from r.
+template <int kRadius>
+double zeroMeanSsd(const uchar* patch, int patch_sum, const cv::Mat& target, const cv::Point& p, int r)
+{
+  if (kRadius > 0)
+    r = kRadius;
+  const int side = 2 * r + 1;
+  int sum_t = 0;
+  int sum_sq = 0;
+  for (int dy = -r; dy <= r; ++dy, patch += side)
+  {
+    const uchar* t = target.ptr<uchar>(p.y + dy) + p.x - r;
+    for (int i = 0; i < side; ++i)
+    {
+      const int vt = t[i];
+      const int d = patch[i] - vt;
+      sum_t += vt;
+      sum_sq += d * d;
+    }
+  }
+  const double n = side * side;
+  const double mean_diff = (patch_sum - sum_t) / n;
+  return sum_sq - n * mean_diff * mean_diff;
+}
+
+}  // namespace
+
+double SubpixelRefiner::cost(const cv::Mat& target, const cv::Point& p) const
+{
+  switch (params_.patch_radius_px)
+  {
+    case 3:
+      return zeroMeanSsd<3>(patch_.data(), patch_sum_, target, p, 3);
+    case 4:
+      return zeroMeanSsd<4>(patch_.data(), patch_sum_, target, p, 4);
+    default:
+      return zeroMeanSsd<0>(patch_.data(), patch_sum_, target, p, params_.patch_radius_px);
+  }
+}
+
 bool SubpixelRefiner::setAnchor(const cv::Mat& image, const cv::Point& point)
 {
-  anchor_ = &image;
-  point_ = point;
   bias_ = cv::Point2f(0.0f, 0.0f);
   valid_ = inside(image, point, params_.patch_radius_px + 1);
   if (!valid_)
     return false;
+  const int r = params_.patch_radius_px;
+  patch_.resize((2 * r + 1) * (2 * r + 1));
+  patch_sum_ = 0;
+  auto out = patch_.begin();
+  for (int dy = -r; dy <= r; ++dy)
+  {
+    const uchar* row = image.ptr<uchar>(point.y + dy) + point.x - r;
+    for (int i = 0; i < 2 * r + 1; ++i, ++out)
+    {
+      *out = row[i];
+      patch_sum_ += row[i];
+    }
+  }
   // The parabola through an asymmetric cost has its vertex off the minimum even when the match
   // is exact: fitted to the patch against itself, the vertex is that bias. Subtracting it from
   // every fit makes an exact match exact (the same stereo pair twice gives zero motion) and
   // removes the first-order part of the error for small shifts.
-  const int r = params_.patch_radius_px;
   double cost[9];
   for (int i = 0; i < 9; ++i)
-    cost[i] = zeroMeanSsd(image, point, image, cv::Point(point.x + i % 3 - 1, point.y + i / 3 - 1), r);
+    cost[i] = this->cost(image, cv::Point(point.x + i % 3 - 1, point.y + i / 3 - 1));
   bias_.x = static_cast<float>(parabolaVertex(cost[3], cost[4], cost[5]));
   bias_.y = static_cast<float>(parabolaVertex(cost[1], cost[4], cost[7]));
   return true;
@@ -96,13 +128,14 @@ bool SubpixelRefiner::refine(const cv::Mat& target, const cv::Point& start, cv::
 
   cv::Point centre = start;
   std::array<double, 9> cost{};
+  std::array<bool, 9> known{};  // cost[i] carried over from the last 3x3 neighbourhood
   for (int shift = 0;; ++shift)
   {
     int best = 4;
     for (int i = 0; i < 9; ++i)
     {
-      const cv::Point p(centre.x + i % 3 - 1, centre.y + i / 3 - 1);
-      cost[i] = zeroMeanSsd(*anchor_, point_, target, p, r);
+      if (!known[i])
+        cost[i] = this->cost(target, cv::Point(centre.x + i % 3 - 1, centre.y + i / 3 - 1));
       if (cost[i] < cost[best])
         best = i;
     }
@@ -110,7 +143,19 @@ bool SubpixelRefiner::refine(const cv::Mat& target, const cv::Point& start, cv::
       break;
     if (shift == params_.max_shift_px)
       return false;  // still sliding: no clear minimum near the matched corner
-    centre += cv::Point(best % 3 - 1, best / 3 - 1);
+    // Moving the centre by (sx, sy) keeps the costs of the neighbours the two 3x3 blocks share.
+    const int sx = best % 3 - 1;
+    const int sy = best / 3 - 1;
+    const std::array<double, 9> last = cost;
+    for (int i = 0; i < 9; ++i)
+    {
+      const int x = i % 3 + sx;
+      const int y = i / 3 + sy;
+      known[i] = x >= 0 && x < 3 && y >= 0 && y < 3;
+      if (known[i])
+        cost[i] = last[3 * y + x];
+    }
+    centre += cv::Point(sx, sy);
   }
   if (!(cost[3] - 2.0 * cost[4] + cost[5] > 0.0) && !(cost[1] - 2.0 * cost[4] + cost[7] > 0.0))
     return false;  // flat patch: no minimum to refine

@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include <string>
+#include <vector>
 
 namespace msd_vo
 {
@@ -57,9 +58,12 @@ public:
   bool refine(const cv::Mat& target, const cv::Point& start, cv::Point2f& refined) const;
 
 private:
+  /// Zero-mean SSD between the anchor patch and the patch of @p target centred at @p p.
+  double cost(const cv::Mat& target, const cv::Point& p) const;
+
   RefinementParams params_;
-  const cv::Mat* anchor_ = nullptr;
-  cv::Point point_;
+  std::vector<uchar> patch_;  // the anchor patch, row by row
+  int patch_sum_ = 0;         // of its grey values
   cv::Point2f bias_;
   bool valid_ = false;
 };
