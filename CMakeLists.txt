@@ -138,6 +138,7 @@ target_sources(msd_vo_core PRIVATE
   src/core/stereo_odometry.cpp
   src/core/sliding_window.cpp
   src/core/window_bundle_adjuster.cpp
+  src/core/window_normal_equations.cpp
   src/core/parameters.cpp)
 # the gyro integrator and bias estimate of the IMU-aided motion prediction (issue 13)
 target_sources(msd_vo_core PRIVATE src/core/gyro_prediction.cpp)

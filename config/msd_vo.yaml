@@ -131,7 +131,7 @@ odometry:
 
 window:
   # keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)
-  window_size: 1
+  window_size: 8
   # refine each observation of a track against its patch where it was born
   anchor_tracks: true
   # bucketing keeps already tracked matches first (the longest tracks first)
@@ -146,7 +146,9 @@ window:
   max_iterations: 10
   # converged when an iteration changes the cost by less than this fraction
   function_tolerance: 0.001
-  # dense_schur or sparse_schur
+  # ceres (Ceres' Levenberg-Marquardt) or own_schur (msd_vo's own, on the reduced camera system)
+  solver: own_schur
+  # dense_schur or sparse_schur (with window/solver ceres)
   linear_solver: dense_schur
   # fewer points seen twice (or newest-keyframe observations) keep the frame-to-frame estimate
   min_points: 20

@@ -107,7 +107,9 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   v.visit("window/max_iterations", w.max_iterations, "solver iterations per window refinement");
   v.visit("window/function_tolerance", w.function_tolerance,
           "converged when an iteration changes the cost by less than this fraction");
-  v.visit("window/linear_solver", w.linear_solver, "dense_schur or sparse_schur");
+  v.visit("window/solver", w.solver,
+          "ceres (Ceres' Levenberg-Marquardt) or own_schur (msd_vo's own, on the reduced camera system)");
+  v.visit("window/linear_solver", w.linear_solver, "dense_schur or sparse_schur (with window/solver ceres)");
   v.visit("window/min_points", w.min_points,
           "fewer points seen twice (or newest-keyframe observations) keep the frame-to-frame estimate");
   v.visit("window/max_correction_m", w.max_correction_m,

@@ -424,29 +424,6 @@ bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorresponde
   return !(longest > 0.0) || twice_area / longest < params_.min_sample_spread_px;
 }
 
-namespace
-{
-
-/// Residuals (u, v) in the left and right image of a point given in that stereo pair's left
-/// camera frame, and their Jacobian with respect to the point. False behind the camera.
-bool projectStereo(const StereoCamera& camera, const Eigen::Vector3d& p, const Eigen::Vector2d& left,
-                   const Eigen::Vector2d& right, Eigen::Vector4d* r, Eigen::Matrix<double, 4, 3>* j)
-{
-  if (!(p.z() > StereoMotionEstimator::kMinDepth))
-    return false;
-  const double inv_z = 1.0 / p.z();
-  const double fx_z = camera.fx * inv_z;
-  const double fy_z = camera.fy * inv_z;
-  const double v = camera.fy * p.y() * inv_z + camera.cy;
-  (*r) << camera.fx * p.x() * inv_z + camera.cx - left.x(), v - left.y(),
-      camera.fx * (p.x() - camera.baseline) * inv_z + camera.cx - right.x(), v - right.y();
-  (*j) << fx_z, 0.0, -fx_z * p.x() * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z, fx_z, 0.0,
-      -fx_z * (p.x() - camera.baseline) * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z;
-  return r->allFinite();
-}
-
-}  // namespace
-
 // Gauss-Newton on the motion, the disparity offset and every inlier point, eliminating the points
 // with the Schur complement (each point couples only to itself and the global parameters): per
 // iteration O(n) small blocks and one 7x7 solve. The offset is the 7th global parameter: it shifts
@@ -492,7 +469,7 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
       Eigen::Vector3d point_gradient;
       Eigen::Matrix<double, 7, 3> cross = Eigen::Matrix<double, 7, 3>::Zero();
       // Reference pair: the point and the offset (right u, residual row 2).
-      if (!projectStereo(camera, x, c.ref_left, c.ref_right, &r, &j))
+      if (!camera.stereoResidual(x, c.ref_left, c.ref_right, kMinDepth, &r, &j))
         return false;
       r[2] += offset;
       point_block.noalias() = j.transpose() * j;
@@ -503,7 +480,7 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
       cross.row(6) += j.row(2);
       // Current pair: y = R x + t; d y / d delta = [I, -[y]x], d y / d x = R.
       const Eigen::Vector3d y = motion * x;
-      if (!projectStereo(camera, y, c.left, c.right, &r, &j))
+      if (!camera.stereoResidual(y, c.left, c.right, kMinDepth, &r, &j))
         return false;
       r[2] += offset;
       Eigen::Matrix<double, 4, 7> j_global = Eigen::Matrix<double, 4, 7>::Zero();

@@ -36,13 +36,6 @@ Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& motion, double s)
 
 /// @p t with its rotation snapped back onto SO(3): products of many rotations drift off it, and
 /// Isometry3d::inverse() (a transpose) would amplify the drift frame after frame.
-Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& t)
-{
-  Eigen::Isometry3d out = t;
-  out.linear() = Eigen::Quaterniond(t.linear()).normalized().toRotationMatrix();
-  return out;
-}
-
 TrackingStatus trackingStatusOf(EstimateStatus status)
 {
   switch (status)

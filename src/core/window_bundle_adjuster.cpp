@@ -3,6 +3,7 @@
 #include "msd_vo/core/parameter_check.h"
 #include "msd_vo/core/se3.h"
 #include "msd_vo/core/stereo_reprojection_cost.h"
+#include "msd_vo/core/window_normal_equations.h"
 
 #include <ceres/ceres.h>
 
@@ -48,6 +49,7 @@ std::string WindowParams::validate() const
       .inRangeAbove("window/loss_scale_px", loss_scale_px, 0.0, 1000.0)
       .inRange("window/max_iterations", max_iterations, 1, 1000)
       .inRangeAbove("window/function_tolerance", function_tolerance, 0.0, 0.1)
+      .rule(solver == "ceres" || solver == "own_schur", "window/solver", solver, "must be ceres or own_schur")
       .rule(linear_solver == "dense_schur" || linear_solver == "sparse_schur", "window/linear_solver", linear_solver,
             "must be dense_schur or sparse_schur")
       .inRange("window/min_points", min_points, 3, 1000000)
@@ -90,71 +92,17 @@ bool finiteProblem(const WindowProblem& problem)
 }
 
 
-// The marginal covariance of the last motion, from the normal equations at the solution: the
-// points eliminated by the Schur complement (each couples only to the keyframes that see it), the
-// reduced camera matrix over the free keyframes inverted. Hand-written: ceres::Covariance
-// (SPARSE_QR over all parameters) cost twice the solve itself per keyframe, and Ceres does not
-// expose the reduced camera system its DENSE_SCHUR solver builds.
-bool motionCovariance(const WindowProblem& problem, const std::vector<int>& seen, const std::vector<double>& corrections,
-                      const std::vector<double>& coordinates, const ceres::LossFunction* loss,
-                      const StereoCamera& camera, Matrix6d* relative)
+// The marginal covariance of the last motion from the reduced camera matrix at the solution (the
+// points eliminated, each coupling only to the keyframes that see it), inverted over the free
+// keyframes. Hand-written: ceres::Covariance (SPARSE_QR over all parameters) cost twice the solve
+// itself per keyframe.
+// `equations` must hold the reduced camera system at (or within a converged step of) the solution.
+bool motionCovariance(const WindowNormalEquations& equations, const WindowNormalEquations::Poses& poses,
+                      Matrix6d* relative)
 {
-  const int keyframes = static_cast<int>(problem.poses.size());
-  const int points = static_cast<int>(problem.points.size());
+  const int keyframes = static_cast<int>(poses.size());
   const int free = keyframes - 1;  // keyframe 0 is fixed
-  Eigen::MatrixXd reduced = Eigen::MatrixXd::Zero(6 * free, 6 * free);
-  std::vector<std::vector<int>> observations_of(points);
-  for (int k = 0; k < static_cast<int>(problem.observations.size()); ++k)
-  {
-    if (seen[problem.observations[k].point] >= 2)
-      observations_of[problem.observations[k].point].push_back(k);
-  }
-  std::vector<Eigen::Matrix<double, 6, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, 6, 3>>> coupling;
-  std::vector<int> coupled_pose;
-  for (int p = 0; p < points; ++p)
-  {
-    if (observations_of[p].empty())
-      continue;
-    Eigen::Matrix3d point_block = Eigen::Matrix3d::Zero();
-    coupling.clear();
-    coupled_pose.clear();
-    for (int k : observations_of[p])
-    {
-      const WindowObservation& o = problem.observations[k];
-      const StereoReprojectionFactor factor(camera, problem.poses[o.keyframe].inverse(), o.left, o.right);
-      const double* parameters[2] = { &corrections[6 * o.keyframe], &coordinates[3 * o.point] };
-      Eigen::Vector4d r;
-      Eigen::Matrix<double, 4, 6, Eigen::RowMajor> j_pose;
-      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> j_point;
-      double* jacobians[2] = { j_pose.data(), j_point.data() };
-      if (!factor.Evaluate(parameters, r.data(), jacobians))
-        return false;
-      // The robust loss as an iteratively reweighted least-squares weight rho'(|r|^2).
-      double weight = 1.0;
-      if (loss != nullptr)
-      {
-        double rho[3];
-        loss->Evaluate(r.squaredNorm(), rho);
-        weight = rho[1];
-      }
-      point_block += weight * j_point.transpose() * j_point;
-      if (o.keyframe == 0)
-        continue;
-      const int f = o.keyframe - 1;
-      reduced.block<6, 6>(6 * f, 6 * f) += weight * j_pose.transpose() * j_pose;
-      coupling.push_back(weight * j_pose.transpose() * j_point);
-      coupled_pose.push_back(f);
-    }
-    const Eigen::Matrix3d point_inverse = point_block.inverse();
-    if (!point_inverse.allFinite())
-      return false;
-    for (std::size_t a = 0; a < coupling.size(); ++a)
-    {
-      for (std::size_t b = 0; b < coupling.size(); ++b)
-        reduced.block<6, 6>(6 * coupled_pose[a], 6 * coupled_pose[b]) -= coupling[a] * point_inverse * coupling[b].transpose();
-    }
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(reduced);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(equations.reducedMatrix());
   if (ldlt.info() != Eigen::Success)
     return false;
   // Only the columns of the two newest keyframes are needed.
@@ -173,12 +121,187 @@ bool motionCovariance(const WindowProblem& problem, const std::vector<int>& seen
     ab = solved.block<6, 6>(6 * (free - 2), 6);
   }
   // T_rel = T_prev^-1 T_new; perturbing T_prev Exp(a), T_new Exp(b): e_rel = b - Ad(T_rel^-1) a.
-  const Eigen::Isometry3d prev_pose = applyRightCorrection(problem.poses[keyframes - 2], &corrections[6 * (keyframes - 2)]);
-  const Eigen::Isometry3d new_pose = applyRightCorrection(problem.poses[keyframes - 1], &corrections[6 * (keyframes - 1)]);
-  const Matrix6d a = adjoint((prev_pose.inverse() * new_pose).inverse());
+  const Matrix6d a = adjoint((poses[keyframes - 2].inverse() * poses[keyframes - 1]).inverse());
   *relative = bb - a * ab - ab.transpose() * a.transpose() + a * aa * a.transpose();
   *relative = 0.5 * (*relative + relative->transpose()).eval();
   return true;
+}
+
+/// What a minimiser returns: the state it reached and how it stopped.
+struct Minimum
+{
+  WindowNormalEquations::Poses poses;
+  WindowNormalEquations::Points points;
+  WindowStatus status = WindowStatus::Refined;  // Refined: converged
+  std::string reason;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  bool linearised_at_minimum = false;  // the normal equations passed in are linearised at poses, points
+  /// Their reduced camera system serves the covariance: reduced at the minimum or one converged
+  /// step before it, with a damping of at most kCovarianceDamping.
+  bool reduced_for_covariance = false;
+};
+
+// A damping this small changes the covariance by less than 0.1 %.
+constexpr double kCovarianceDamping = 1e-3;
+
+// Ceres' Levenberg-Marquardt over a right correction of each pose (StereoReprojectionFactor).
+Minimum minimiseWithCeres(const WindowParams& params, const StereoCamera& camera, const WindowProblem& problem,
+                          const std::vector<bool>& used, ceres::LossFunction* loss)
+{
+  const int keyframes = static_cast<int>(problem.poses.size());
+  const int points = static_cast<int>(problem.points.size());
+  Minimum minimum;
+  minimum.poses = problem.poses;
+  minimum.points = problem.points;
+  std::vector<double> corrections(6 * keyframes, 0.0);
+  std::vector<double> coordinates(3 * points);
+  for (int i = 0; i < points; ++i)
+  {
+    for (int k = 0; k < 3; ++k)
+      coordinates[3 * i + k] = problem.points[i][k];
+  }
+  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world(keyframes);
+  for (int f = 0; f < keyframes; ++f)
+    cam_from_world[f] = problem.poses[f].inverse();
+
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem ba(problem_options);
+  for (const WindowObservation& o : problem.observations)
+  {
+    if (!used[o.point])
+      continue;
+    ceres::CostFunction* cost = new StereoReprojectionFactor(camera, cam_from_world[o.keyframe], o.left, o.right);
+    ba.AddResidualBlock(cost, loss, &corrections[6 * o.keyframe], &coordinates[3 * o.point]);
+  }
+  ba.SetParameterBlockConstant(&corrections[0]);
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = params.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+  options.max_num_iterations = params.max_iterations;
+  options.function_tolerance = params.function_tolerance;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &ba, &summary);
+  // Ceres records no iteration for the step that ends on a tolerance; its iteration 0 (the start)
+  // stands in for it, so that this counts the steps computed, as the own solver does.
+  minimum.iterations = static_cast<int>(summary.iterations.size());
+  minimum.initial_cost = summary.initial_cost;
+  minimum.final_cost = summary.final_cost;
+  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE ||
+      !summary.IsSolutionUsable())
+  {
+    minimum.status = WindowStatus::SolverFailed;
+    minimum.reason = "Ceres: " + summary.message;
+    return minimum;
+  }
+  if (summary.termination_type == ceres::NO_CONVERGENCE)
+    minimum.status = WindowStatus::NotConverged;
+  for (int f = 1; f < keyframes; ++f)
+    minimum.poses[f] = applyRightCorrection(problem.poses[f], &corrections[6 * f]);
+  for (int i = 0; i < points; ++i)
+    minimum.points[i] = Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
+  return minimum;
+}
+
+// msd_vo's own Levenberg-Marquardt on the reduced camera system (WindowParams::solver = own_schur).
+// Hand-written because on windows of this size (8 keyframes, ~600 points, 3 steps) Ceres took 5.6
+// times as long for the same minimum (README, Sliding window). Marquardt's diagonal damping,
+// Nielsen's update of it; stops like Ceres: a relative cost decrease below function_tolerance, or a
+// step below 1e-8 of the state. Unlike Ceres it keeps the last, converged step.
+Minimum minimiseWithOwnSchur(const WindowParams& params, const WindowProblem& problem, const std::vector<bool>& used,
+                             WindowNormalEquations& equations)
+{
+  const int keyframes = static_cast<int>(problem.poses.size());
+  const int points = static_cast<int>(problem.points.size());
+  Minimum minimum;
+  minimum.poses = problem.poses;
+  minimum.points = problem.points;
+  if (!equations.linearise(minimum.poses, minimum.points))
+  {
+    minimum.status = WindowStatus::SolverFailed;
+    minimum.reason = "the residuals cannot be evaluated at the start: a point behind a keyframe";
+    return minimum;
+  }
+  minimum.initial_cost = equations.linearisedCost();
+  minimum.final_cost = minimum.initial_cost;
+  minimum.status = WindowStatus::NotConverged;
+  double damping = 1e-4;  // Ceres' default initial trust region radius is 1e4
+  double growth = 2.0;
+  Eigen::VectorXd pose_steps;
+  Eigen::VectorXd point_steps;
+  WindowNormalEquations::Poses trial_poses(keyframes);
+  WindowNormalEquations::Points trial_points(points);
+  while (minimum.iterations < params.max_iterations && minimum.final_cost > 0.0)
+  {
+    ++minimum.iterations;
+    const double reduced_damping = damping;
+    if (!equations.reduce(damping) || !equations.step(&pose_steps, &point_steps))
+    {
+      damping *= growth;
+      growth *= 2.0;
+      continue;
+    }
+    double state = 0.0;
+    for (int i = 0; i < points; ++i)
+      state += used[i] ? minimum.points[i].squaredNorm() : 0.0;
+    for (int f = 1; f < keyframes; ++f)
+      state += minimum.poses[f].translation().squaredNorm();
+    const double step = std::sqrt(pose_steps.squaredNorm() + point_steps.squaredNorm());
+    if (step <= 1e-8 * (std::sqrt(state) + 1e-8))
+    {
+      minimum.status = WindowStatus::Refined;
+      minimum.linearised_at_minimum = true;
+      minimum.reduced_for_covariance = reduced_damping <= kCovarianceDamping;
+      break;
+    }
+    trial_poses[0] = minimum.poses[0];
+    for (int f = 1; f < keyframes; ++f)
+      trial_poses[f] = applyRightCorrection(minimum.poses[f], &pose_steps[6 * f]);
+    for (int i = 0; i < points; ++i)
+      trial_points[i] = minimum.points[i] + point_steps.segment<3>(3 * i);
+    double trial_cost = 0.0;
+    const double predicted = equations.predictedDecrease(pose_steps, point_steps);
+    if (!equations.cost(trial_poses, trial_points, &trial_cost) || !(trial_cost < minimum.final_cost) ||
+        !(predicted > 0.0))
+    {
+      damping *= growth;
+      growth *= 2.0;
+      continue;
+    }
+    const double decrease = minimum.final_cost - trial_cost;
+    const double ratio = decrease / predicted;
+    damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3));
+    growth = 2.0;
+    minimum.poses.swap(trial_poses);
+    minimum.points.swap(trial_points);
+    const bool converged = decrease <= params.function_tolerance * minimum.final_cost;
+    minimum.final_cost = trial_cost;
+    if (converged)
+    {
+      // Not linearised again: the covariance takes this step's reduced system (or, damped more than
+      // kCovarianceDamping, one at the minimum).
+      minimum.status = WindowStatus::Refined;
+      minimum.reduced_for_covariance = reduced_damping <= kCovarianceDamping;
+      break;
+    }
+    if (!equations.linearise(minimum.poses, minimum.points))
+    {
+      minimum.status = WindowStatus::SolverFailed;
+      minimum.reason = "the residuals cannot be evaluated after a step";
+      return minimum;
+    }
+  }
+  if (minimum.final_cost == 0.0)
+  {
+    minimum.status = WindowStatus::Refined;
+    minimum.linearised_at_minimum = true;
+  }
+  return minimum;
 }
 
 }  // namespace
@@ -194,24 +317,45 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     return failed(solution, WindowStatus::TooFewPoints, "fewer than two keyframes in the window");
   if (!finiteProblem(input))
     return failed(solution, WindowStatus::NotFinite, "a pose, point or observation of the window is not finite");
-  // Solved in world coordinates. Solving in the oldest keyframe's frame (the same problem, and
-  // setPose() would then move the result exactly rigidly) once made the solver stop converging:
-  // the change of frame with Isometry3d::inverse() (a transpose) and back tripled the stored
-  // rotations' distance from SO(3) every window (README, Sliding window). Orthonormalising the
-  // oldest pose first fixes that; not switched over yet.
-  const WindowProblem& problem = input;
+  // Solved in the oldest keyframe's frame, so that the result does not depend on the world frame
+  // (setPose() moves it rigidly). The frame's rotation is snapped onto SO(3) first: its inverse is
+  // then its transpose, and the change of frame and back cannot drive the stored rotations off
+  // SO(3) window after window (it once tripled their error every window; README, Sliding window).
+  const Eigen::Isometry3d origin = orthonormalized(input.poses[0]);
+  const Eigen::Isometry3d to_origin = origin.inverse();
+  WindowProblem problem;
+  problem.observations = input.observations;
+  problem.poses.reserve(keyframes);
+  for (const Eigen::Isometry3d& pose : input.poses)
+    problem.poses.push_back(to_origin * pose);
+  problem.points.reserve(points);
+  for (const Eigen::Vector3d& point : input.points)
+    problem.points.push_back(to_origin * point);
 
-  // Every point needs two observations, the newest keyframe enough of them.
+  // Every point needs two observations, the newest keyframe enough of them, the oldest (which holds
+  // the gauge) at least one.
   std::vector<int> seen(points, 0);
-  int newest_observations = 0;
   for (const WindowObservation& o : problem.observations)
   {
     if (o.point < 0 || o.point >= points || o.keyframe < 0 || o.keyframe >= keyframes)
       return failed(solution, WindowStatus::NotFinite, "an observation refers to no point or keyframe");
     ++seen[o.point];
-    newest_observations += o.keyframe == keyframes - 1 ? 1 : 0;
   }
-  const int used_points = static_cast<int>(std::count_if(seen.begin(), seen.end(), [](int n) { return n >= 2; }));
+  std::vector<bool> used(points);
+  for (int i = 0; i < points; ++i)
+    used[i] = seen[i] >= 2;
+  int newest_observations = 0;
+  int oldest_observations = 0;
+  int residual_blocks = 0;
+  for (const WindowObservation& o : problem.observations)
+  {
+    if (!used[o.point])
+      continue;
+    ++residual_blocks;
+    newest_observations += o.keyframe == keyframes - 1 ? 1 : 0;
+    oldest_observations += o.keyframe == 0 ? 1 : 0;
+  }
+  const int used_points = static_cast<int>(std::count(used.begin(), used.end(), true));
   if (used_points < params_.min_points || newest_observations < params_.min_points)
   {
     std::ostringstream why;
@@ -219,75 +363,40 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
         << " observations of the newest keyframe; window/min_points = " << params_.min_points;
     return failed(solution, WindowStatus::TooFewPoints, why.str());
   }
-
-  // Parameter blocks: one pose correction per keyframe (0 at the start), the points.
-  std::vector<double> corrections(6 * keyframes, 0.0);
-  std::vector<double> coordinates(3 * points);
-  for (int i = 0; i < points; ++i)
-  {
-    for (int k = 0; k < 3; ++k)
-      coordinates[3 * i + k] = problem.points[i][k];
-  }
-  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world(keyframes);
-  for (int f = 0; f < keyframes; ++f)
-    cam_from_world[f] = problem.poses[f].inverse();
+  if (oldest_observations == 0)
+    return failed(solution, WindowStatus::TooFewPoints, "the oldest keyframe of the window sees none of its points");
 
   std::unique_ptr<ceres::LossFunction> loss;
   if (params_.loss == "huber")
     loss = std::make_unique<ceres::HuberLoss>(params_.loss_scale_px);
   else if (params_.loss == "cauchy")
     loss = std::make_unique<ceres::CauchyLoss>(params_.loss_scale_px);
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem ba(problem_options);
-  int residual_blocks = 0;
-  for (const WindowObservation& o : problem.observations)
-  {
-    if (seen[o.point] < 2)
-      continue;
-    ceres::CostFunction* cost = new StereoReprojectionFactor(camera, cam_from_world[o.keyframe], o.left, o.right);
-    ba.AddResidualBlock(cost, loss.get(), &corrections[6 * o.keyframe], &coordinates[3 * o.point]);
-    ++residual_blocks;
-  }
-  // The oldest keyframe holds the gauge: without an observation of its own it cannot.
-  if (!ba.HasParameterBlock(&corrections[0]))
-    return failed(solution, WindowStatus::TooFewPoints, "the oldest keyframe of the window sees none of its points");
-  ba.SetParameterBlockConstant(&corrections[0]);
-
-  ceres::Solver::Options options;
-  options.linear_solver_type =
-      params_.linear_solver == "sparse_schur" ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
-  options.max_num_iterations = params_.max_iterations;
-  options.function_tolerance = params_.function_tolerance;
-  options.num_threads = 1;
-  options.logging_type = ceres::SILENT;
-  options.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &ba, &summary);
-  solution.iterations = static_cast<int>(summary.iterations.size());
+  WindowNormalEquations equations(camera, problem.observations, used, keyframes, loss.get());
+  const Minimum minimum = params_.solver == "ceres" ? minimiseWithCeres(params_, camera, problem, used, loss.get()) :
+                                                      minimiseWithOwnSchur(params_, problem, used, equations);
+  solution.iterations = minimum.iterations;
   const double residuals = 4.0 * residual_blocks;
-  solution.initial_rms_px = std::sqrt(2.0 * summary.initial_cost / residuals);
-  solution.final_rms_px = std::sqrt(2.0 * summary.final_cost / residuals);
-  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE ||
-      !summary.IsSolutionUsable())
-    return failed(solution, WindowStatus::SolverFailed, "Ceres: " + summary.message);
-  if (summary.termination_type == ceres::NO_CONVERGENCE)
+  solution.initial_rms_px = std::sqrt(2.0 * minimum.initial_cost / residuals);
+  solution.final_rms_px = std::sqrt(2.0 * minimum.final_cost / residuals);
+  if (minimum.status == WindowStatus::SolverFailed)
+    return failed(solution, WindowStatus::SolverFailed, minimum.reason);
+  if (minimum.status == WindowStatus::NotConverged)
   {
     std::ostringstream why;
     why << "no convergence in window/max_iterations = " << params_.max_iterations << " iterations";
     return failed(solution, WindowStatus::NotConverged, why.str());
   }
-  bool finite = std::isfinite(summary.final_cost);
-  for (double c : corrections)
-    finite = finite && std::isfinite(c);
-  for (double c : coordinates)
-    finite = finite && std::isfinite(c);
+  bool finite = std::isfinite(minimum.final_cost);
+  for (const Eigen::Isometry3d& pose : minimum.poses)
+    finite = finite && pose.matrix().allFinite();
+  for (const Eigen::Vector3d& point : minimum.points)
+    finite = finite && point.allFinite();
   if (!finite)
     return failed(solution, WindowStatus::NotFinite, "the solver returned a non-finite pose or point");
 
-  const double* newest = &corrections[6 * (keyframes - 1)];
-  const double moved = Eigen::Vector3d(newest[0], newest[1], newest[2]).norm();
-  const double turned_deg = Eigen::Vector3d(newest[3], newest[4], newest[5]).norm() * 180.0 / M_PI;
+  const Eigen::Isometry3d correction = problem.poses[keyframes - 1].inverse() * minimum.poses[keyframes - 1];
+  const double moved = correction.translation().norm();
+  const double turned_deg = Eigen::AngleAxisd(correction.linear()).angle() * 180.0 / M_PI;
   if (moved > params_.max_correction_m || turned_deg > params_.max_correction_deg)
   {
     std::ostringstream why;
@@ -300,10 +409,13 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
   if (params_.window_covariance)
   {
     Matrix6d relative;
-    if (motionCovariance(problem, seen, corrections, coordinates, loss.get(), camera, &relative))
+    const bool reduced = minimum.reduced_for_covariance ||
+                         ((minimum.linearised_at_minimum || equations.linearise(minimum.poses, minimum.points)) &&
+                          equations.reduce(0.0));
+    if (reduced && motionCovariance(equations, minimum.poses, &relative))
     {
       const double dof = std::max(1.0, residuals - 3.0 * used_points - 6.0 * (keyframes - 1));
-      const double variance = std::max(2.0 * summary.final_cost / dof, 0.05 * 0.05);
+      const double variance = std::max(2.0 * minimum.final_cost / dof, 0.05 * 0.05);
       relative *= params_.covariance_scale * variance;
       const Eigen::LLT<Matrix6d> llt(relative);
       if (relative.allFinite() && llt.info() == Eigen::Success)
@@ -314,11 +426,11 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     }
   }
 
-  // The fixed oldest keyframe keeps its pose exactly.
+  // Back to the world frame; the fixed oldest keyframe keeps its pose exactly.
   for (int f = 1; f < keyframes; ++f)
-    solution.poses[f] = applyRightCorrection(problem.poses[f], &corrections[6 * f]);
+    solution.poses[f] = origin * minimum.poses[f];
   for (int i = 0; i < points; ++i)
-    solution.points[i] = Eigen::Vector3d(coordinates[3 * i], coordinates[3 * i + 1], coordinates[3 * i + 2]);
+    solution.points[i] = origin * minimum.points[i];
   solution.status = WindowStatus::Refined;
   return solution;
 }

@@ -83,6 +83,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "window/loss_scale_px", { "0" } },
     { "window/max_iterations", { "0" } },
     { "window/function_tolerance", { "0", "0.2" } },
+    { "window/solver", { "gauss_newton" } },
     { "window/linear_solver", { "dense_qr" } },
     { "window/min_points", { "2" } },
     { "window/max_correction_m", { "0" } },

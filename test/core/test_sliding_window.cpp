@@ -156,17 +156,28 @@ struct KnownWindow
   }
 };
 
-WindowParams windowParams()
+WindowParams windowParams(const std::string& solver = "ceres")
 {
   WindowParams params;
   params.window_size = 5;
+  params.solver = solver;
   params.loss = "huber";
   params.max_iterations = 50;
   params.function_tolerance = 1e-10;
   return params;
 }
 
-TEST(WindowBundleAdjuster, RecoversKnownPosesAndKeepsTheOldestFixed)
+/// Every test of the adjuster runs with each minimiser (window/solver).
+class WindowBundleAdjusterTest : public ::testing::TestWithParam<const char*>
+{
+protected:
+  static WindowParams windowParams()
+  {
+    return msd_vo::windowParams(GetParam());
+  }
+};
+
+TEST_P(WindowBundleAdjusterTest, RecoversKnownPosesAndKeepsTheOldestFixed)
 {
   const KnownWindow scene;
   const WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
@@ -184,7 +195,7 @@ TEST(WindowBundleAdjuster, RecoversKnownPosesAndKeepsTheOldestFixed)
   EXPECT_GT(solution.initial_rms_px, 1.0);
 }
 
-TEST(WindowBundleAdjuster, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
+TEST_P(WindowBundleAdjusterTest, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
 {
   // 0.5 px noise on every coordinate: over 40 noise draws, the mean NEES of the newest motion
   // (6 dof) against the truth is near 6 with covariance_scale 1.
@@ -219,7 +230,7 @@ TEST(WindowBundleAdjuster, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
   EXPECT_LT(nees, 10.0);
 }
 
-TEST(WindowBundleAdjuster, TooFewPointsFallsBack)
+TEST_P(WindowBundleAdjusterTest, TooFewPointsFallsBack)
 {
   const KnownWindow scene(10);
   const WindowSolution solution = WindowBundleAdjuster(windowParams()).solve(scene.camera, scene.perturbed);
@@ -228,7 +239,7 @@ TEST(WindowBundleAdjuster, TooFewPointsFallsBack)
   EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
 }
 
-TEST(WindowBundleAdjuster, NanFallsBack)
+TEST_P(WindowBundleAdjusterTest, NanFallsBack)
 {
   KnownWindow scene;
   scene.perturbed.points[17].y() = std::numeric_limits<double>::quiet_NaN();
@@ -241,7 +252,7 @@ TEST(WindowBundleAdjuster, NanFallsBack)
   EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
 }
 
-TEST(WindowBundleAdjuster, SolverFailureFallsBack)
+TEST_P(WindowBundleAdjusterTest, SolverFailureFallsBack)
 {
   // Every point behind the newest camera: no residual can be evaluated at the start.
   KnownWindow scene;
@@ -252,7 +263,7 @@ TEST(WindowBundleAdjuster, SolverFailureFallsBack)
   EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
 }
 
-TEST(WindowBundleAdjuster, NoConvergenceFallsBack)
+TEST_P(WindowBundleAdjusterTest, NoConvergenceFallsBack)
 {
   const KnownWindow scene;
   WindowParams params = windowParams();
@@ -262,7 +273,7 @@ TEST(WindowBundleAdjuster, NoConvergenceFallsBack)
   EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
 }
 
-TEST(WindowBundleAdjuster, TooLargeCorrectionFallsBack)
+TEST_P(WindowBundleAdjusterTest, TooLargeCorrectionFallsBack)
 {
   const KnownWindow scene;  // the newest pose is 0.12 m off
   WindowParams params = windowParams();
@@ -271,6 +282,47 @@ TEST(WindowBundleAdjuster, TooLargeCorrectionFallsBack)
   EXPECT_EQ(solution.status, WindowStatus::TooLargeCorrection) << solution.reason;
   EXPECT_TRUE(solution.poses[4].matrix() == scene.perturbed.poses[4].matrix());
 }
+
+TEST(WindowBundleAdjuster, OwnSchurSolverFindsCeresMinimum)
+{
+  // 0.5 px noise and 5 % of the observations 20 px off, through the Cauchy loss: both minimisers
+  // reach the same poses and points (the robust cost's minimum), to well below the noise's effect.
+  KnownWindow scene;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (auto& o : scene.perturbed.observations)
+  {
+    o.left += Eigen::Vector2d(noise(rng), noise(rng));
+    o.right += Eigen::Vector2d(noise(rng), noise(rng));
+    if (unit(rng) < 0.05)
+      o.left.x() += 20.0;
+  }
+  WindowParams params = windowParams();
+  params.loss = "cauchy";
+  params.solver = "ceres";
+  const WindowSolution ceres_solution = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+  params.solver = "own_schur";
+  const WindowSolution own = WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed);
+  ASSERT_EQ(ceres_solution.status, WindowStatus::Refined) << ceres_solution.reason;
+  ASSERT_EQ(own.status, WindowStatus::Refined) << own.reason;
+  for (int f = 1; f < 5; ++f)
+  {
+    // The noise moves the poses by centimetres from the truth.
+    EXPECT_GT((ceres_solution.poses[f].translation() - scene.truth.poses[f].translation()).norm(), 1e-4) << f;
+    EXPECT_LT((own.poses[f].translation() - ceres_solution.poses[f].translation()).norm(), 1e-6) << f;
+    EXPECT_LT(Eigen::AngleAxisd(own.poses[f].linear().transpose() * ceres_solution.poses[f].linear()).angle(), 1e-8)
+        << f;
+  }
+  for (std::size_t i = 0; i < scene.truth.points.size(); ++i)
+    EXPECT_LT((own.points[i] - ceres_solution.points[i]).norm(), 1e-5) << i;
+  EXPECT_NEAR(own.final_rms_px, ceres_solution.final_rms_px, 1e-9);
+  ASSERT_TRUE(own.has_covariance);
+  ASSERT_TRUE(ceres_solution.has_covariance);
+  EXPECT_LT((own.motion_covariance - ceres_solution.motion_covariance).norm(), 1e-6 * ceres_solution.motion_covariance.norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(BothSolvers, WindowBundleAdjusterTest, ::testing::Values("ceres", "own_schur"));
 
 TEST(SlidingWindow, KeepsTheLastKeyframesAndTheirTracks)
 {
@@ -471,10 +523,8 @@ TEST(SlidingWindowPipeline, SetPoseMovesTheWindowWithThePose)
   const Eigen::Isometry3d shift = poseOf(3.0, -1.0, 20.0, 0.1, 0.5, -0.2);
   moved.setPose(shift * moved.pose());
   drive().feed(moved, half, drive().options.frames, &moved_results);
-  // Not to rounding: the frame-to-frame estimates differ by ~1e-12 after setPose, and the window,
-  // solved in world coordinates to a tolerance, does not stop at the same point (measured: 1.9 mm,
-  // 3.5e-5 rad at most). Bounds: 5 mm, 2e-4 rad over the 20 frames after the move. A known weakness
-  // of the window (README, Sliding window).
+  // To rounding: the window is solved in its oldest keyframe's frame, so the world frame does not
+  // enter it (measured: 4e-14 m, 5e-16 rad; in world coordinates it was 1.9 mm, 3.5e-5 rad).
   double worst_m = 0.0;
   double worst_rad = 0.0;
   for (int i = half; i < drive().options.frames; ++i)
@@ -485,8 +535,8 @@ TEST(SlidingWindowPipeline, SetPoseMovesTheWindowWithThePose)
     EXPECT_EQ(moved_results[i].window_status, plain_results[i].window_status) << i;
   }
   std::cout << "after setPose: largest difference " << worst_m << " m, " << worst_rad << " rad\n";
-  EXPECT_LT(worst_m, 5e-3);
-  EXPECT_LT(worst_rad, 2e-4);
+  EXPECT_LT(worst_m, 1e-9);
+  EXPECT_LT(worst_rad, 1e-9);
 }
 
 }  // namespace

@@ -28,6 +28,14 @@ inline Eigen::Matrix<double, 6, 6> adjoint(const Eigen::Isometry3d& t)
   return ad;
 }
 
+/// @brief The same transform with its rotation snapped back onto SO(3) (via a normalised quaternion).
+inline Eigen::Isometry3d orthonormalized(const Eigen::Isometry3d& t)
+{
+  Eigen::Isometry3d out = t;
+  out.linear() = Eigen::Quaterniond(t.linear()).normalized().toRotationMatrix();
+  return out;
+}
+
 }  // namespace msd_vo
 
 #endif  // MSD_VO_CORE_SE3_H

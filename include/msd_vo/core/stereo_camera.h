@@ -42,6 +42,31 @@ struct StereoCamera
   }
 
   /**
+   * @brief The stereo reprojection residuals of a point and their Jacobian with respect to it.
+   * @param point in the left camera frame [m]
+   * @param left, right the observed positions [px] (right: with any disparity offset removed)
+   * @param min_depth the point must lie farther than this in front of the camera [m]
+   * @param residuals predicted minus observed: left u, left v, right u, right v [px]
+   * @param jacobian d residuals / d point [px/m]
+   * @return false when the point is not farther than min_depth or a residual is not finite
+   */
+  bool stereoResidual(const Eigen::Vector3d& point, const Eigen::Vector2d& left, const Eigen::Vector2d& right,
+                      double min_depth, Eigen::Vector4d* residuals, Eigen::Matrix<double, 4, 3>* jacobian) const
+  {
+    if (!(point.z() > min_depth))
+      return false;
+    const double inv_z = 1.0 / point.z();
+    const double fx_z = fx * inv_z;
+    const double fy_z = fy * inv_z;
+    const double v = fy * point.y() * inv_z + cy;
+    (*residuals) << fx * point.x() * inv_z + cx - left.x(), v - left.y(),
+        fx * (point.x() - baseline) * inv_z + cx - right.x(), v - right.y();
+    (*jacobian) << fx_z, 0.0, -fx_z * point.x() * inv_z, 0.0, fy_z, -fy_z * point.y() * inv_z, fx_z, 0.0,
+        -fx_z * (point.x() - baseline) * inv_z, 0.0, fy_z, -fy_z * point.y() * inv_z;
+    return residuals->allFinite();
+  }
+
+  /**
    * @brief Triangulates a rectified stereo observation.
    * @param u_left, v left image position [px]
    * @param disparity u_left - u_right [px], must be > 0

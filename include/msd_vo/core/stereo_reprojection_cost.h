@@ -1,6 +1,7 @@
 #ifndef MSD_VO_CORE_STEREO_REPROJECTION_COST_H
 #define MSD_VO_CORE_STEREO_REPROJECTION_COST_H
 
+#include "msd_vo/core/se3.h"
 #include "msd_vo/core/stereo_camera.h"
 
 #include <Eigen/Core>
@@ -113,27 +114,19 @@ public:
     if (angle > 0.0)
       rotation = Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
     const Eigen::Vector3d p = rotation.transpose() * (cam_from_world_ * point - rho);
-    if (!(p.z() > StereoReprojectionCost::kMinDepth))
+    Eigen::Vector4d r;
+    Eigen::Matrix<double, 4, 3> projection;  // d residual / d X
+    if (!camera_.stereoResidual(p, left_, right_, StereoReprojectionCost::kMinDepth, &r, &projection))
       return false;
-    const double inv_z = 1.0 / p.z();
-    const double v = camera_.fy * p.y() * inv_z + camera_.cy;
-    residuals[0] = camera_.fx * p.x() * inv_z + camera_.cx - left_.x();
-    residuals[1] = v - left_.y();
-    residuals[2] = camera_.fx * (p.x() - camera_.baseline) * inv_z + camera_.cx - right_.x();
-    residuals[3] = v - right_.y();
+    for (int i = 0; i < 4; ++i)
+      residuals[i] = r[i];
     if (jacobians == nullptr)
       return true;
-    // d residual / d X: rows u_left, v, u_right, v.
-    Eigen::Matrix<double, 4, 3> projection;
-    const double fx_z = camera_.fx * inv_z;
-    const double fy_z = camera_.fy * inv_z;
-    projection << fx_z, 0.0, -fx_z * p.x() * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z, fx_z, 0.0,
-        -fx_z * (p.x() - camera_.baseline) * inv_z, 0.0, fy_z, -fy_z * p.y() * inv_z;
     if (jacobians[0] != nullptr)
     {
       Eigen::Map<Eigen::Matrix<double, 4, 6, Eigen::RowMajor>> j(jacobians[0]);
       j.leftCols<3>() = -projection * rotation.transpose();
-      j.rightCols<3>() = projection * skewOf(p) * rightJacobian(phi);
+      j.rightCols<3>() = projection * skew(p) * rightJacobian(phi);
     }
     if (jacobians[1] != nullptr)
     {
@@ -144,18 +137,11 @@ public:
   }
 
 private:
-  static Eigen::Matrix3d skewOf(const Eigen::Vector3d& v)
-  {
-    Eigen::Matrix3d m;
-    m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-    return m;
-  }
-
   /// J_r(phi) = I - (1 - cos a) / a^2 [phi]x + (a - sin a) / a^3 [phi]x^2 (series below 1e-5 rad).
   static Eigen::Matrix3d rightJacobian(const Eigen::Vector3d& phi)
   {
     const double a = phi.norm();
-    const Eigen::Matrix3d k = skewOf(phi);
+    const Eigen::Matrix3d k = skew(phi);
     if (a < 1e-5)
       return Eigen::Matrix3d::Identity() - 0.5 * k + k * k / 6.0;
     return Eigen::Matrix3d::Identity() - (1.0 - std::cos(a)) / (a * a) * k + (a - std::sin(a)) / (a * a * a) * k * k;

@@ -20,7 +20,7 @@ struct WindowParams
   /// Keyframes in the window [count]: 1 turns the window off (the frame-to-frame pipeline as it
   /// always was, bit for bit); N > 1 refines the last N keyframes and the points they see after
   /// every new keyframe. The keyframes are the reference frames (odometry/reference_min_flow_px).
-  int window_size = 1;
+  int window_size = 8;
   /// Refine each new observation of a track against the track's patch where it was born (one scene
   /// point per track); otherwise the positions of each frame pair's own refinement are used, whose
   /// current left position is the integer corner.
@@ -38,7 +38,10 @@ struct WindowParams
   /// Converged when an iteration changes the cost by less than this fraction [-]; not converged
   /// within max_iterations is a fallback.
   double function_tolerance = 1e-3;
-  /// Linear solver of each step: dense_schur or sparse_schur (both eliminate the points first).
+  /// Minimiser: ceres (Ceres' Levenberg-Marquardt with linear_solver) or own_schur (msd_vo's own
+  /// Levenberg-Marquardt on the dense reduced camera system, WindowNormalEquations).
+  std::string solver = "own_schur";
+  /// Linear solver of each Ceres step: dense_schur or sparse_schur (both eliminate the points first).
   std::string linear_solver = "dense_schur";
   /// Fewer points seen by two keyframes or more, or fewer observations of the newest keyframe, than
   /// this: the window is not solved and the frame keeps its frame-to-frame estimate [count].
@@ -87,16 +90,18 @@ struct WindowSolution
   /// valid when has_covariance.
   Covariance6d motion_covariance = Covariance6d::Identity();
   bool has_covariance = false;
-  int iterations = 0;           ///< solver iterations [count]
+  int iterations = 0;           ///< solver steps computed, accepted or not [count]
   int rejected_tracks = 0;      ///< tracks removed after it (WindowParams::outlier_threshold_px) [count]
   double initial_rms_px = 0.0;  ///< RMS reprojection residual before [px]
   double final_rms_px = 0.0;    ///< and after [px]
 };
 
 /**
- * @brief Solves a WindowProblem with Ceres: stereo reprojection error of every observation in
- *        the left and the right image (StereoReprojectionCost), the robust loss of WindowParams, the
- *        oldest keyframe fixed, the points eliminated by the Schur complement.
+ * @brief Solves a WindowProblem: stereo reprojection error of every observation in the left and
+ *        the right image (StereoReprojectionFactor), the robust loss of WindowParams, the oldest
+ *        keyframe fixed, the points eliminated by the Schur complement; with msd_vo's own
+ *        Levenberg-Marquardt (WindowParams::solver own_schur, WindowNormalEquations) or Ceres'.
+ *        Solved in the oldest keyframe's frame, so the world frame does not change the result.
  *
  * Deterministic (one thread). Never throws: a problem that cannot be solved (too few points,
  * non-finite input or result, solver failure, no convergence, a correction beyond the bounds)
