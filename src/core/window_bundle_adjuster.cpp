@@ -209,7 +209,7 @@ Minimum minimiseWithCeres(const WindowParams& params, const StereoCamera& camera
 }
 
 // msd_vo's own Levenberg-Marquardt on the reduced camera system (WindowParams::solver = own_schur).
-// Hand-written because on windows of this size (8 keyframes, ~600 points, 3 steps) Ceres took 5.6
+// Hand-written because on windows of this size (8 keyframes, ~600 points, 3 steps) Ceres took 5.3-5.6
 // times as long for the same minimum (README, Sliding window). Marquardt's diagonal damping,
 // Nielsen's update of it; stops like Ceres: a relative cost decrease below function_tolerance, or a
 // step below 1e-8 of the state. Unlike Ceres it keeps the last, converged step.
