@@ -13,6 +13,23 @@
 namespace msd_vo
 {
 
+namespace
+{
+
+/// FLANN's squared L2 with OpenCV's vectorised kernel: cvflann::L2 sums one element after the other
+/// (and would stop early at a worst distance the kd-tree never passes). With it the match stage
+/// went from 6.9 to 6.5 ms on kitti_raw_0001 (one run each).
+struct VectorisedL2 : cvflann::L2<float>
+{
+  template <typename Iterator1, typename Iterator2>
+  ResultType operator()(Iterator1 a, Iterator2 b, size_t size, ResultType /*worst_dist*/ = -1) const
+  {
+    return cv::hal::normL2Sqr_(&a[0], &b[0], static_cast<int>(size));
+  }
+};
+
+}  // namespace
+
 // The kd-tree is FLANN's randomised kd-tree as shipped inside OpenCV (opencv2/flann). The
 // stand-alone libflann 1.9.2 of Debian 12 shuffles its points with std::random_device while
 // building (kdtree_index.h), so two runs over the same frames would build different trees,
@@ -29,23 +46,6 @@ namespace msd_vo
 // search look at candidates that can pass the stereo row constraint or the temporal window
 // first. The candidates are then ranked by the full descriptor distance (plus the same row
 // term), so the ratio test and the match choice see the whole descriptor.
-namespace
-{
-
-/// FLANN's squared L2 with OpenCV's vectorised kernel: cvflann::L2 sums one element after the other
-/// (and would stop early at a worst distance the kd-tree never passes), about twice as slow on the
-/// 37-D keys.
-struct VectorisedL2 : cvflann::L2<float>
-{
-  template <typename Iterator1, typename Iterator2>
-  ResultType operator()(Iterator1 a, Iterator2 b, size_t size, ResultType /*worst_dist*/ = -1) const
-  {
-    return cv::hal::normL2Sqr_(&a[0], &b[0], static_cast<int>(size));
-  }
-};
-
-}  // namespace
-
 struct CircleMatcher::Index
 {
   Index(const cv::Mat& keys, int trees, int checks)

@@ -132,23 +132,24 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
 
 int SlidingWindow::rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution)
 {
-  // The solver's own residual (StereoReprojectionFactor at a zero correction of the refined pose);
-  // a point it cannot project (behind the camera) is an outlier too.
+  // The solver's residual (StereoCamera::stereoResidual, as StereoReprojectionFactor evaluates it)
+  // at the refined pose; a point it cannot project (behind the camera) is an outlier too.
   std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world;
   cam_from_world.reserve(solution.poses.size());
   for (const Eigen::Isometry3d& pose : solution.poses)
     cam_from_world.push_back(pose.inverse());
-  const double zero_correction[6] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
   std::vector<char> outlier(problem_tracks_.size(), 0);
   const double threshold2 = params_.outlier_threshold_px * params_.outlier_threshold_px;
+  Eigen::Vector4d residual;
+  Eigen::Matrix<double, 4, 3> jacobian;
   for (const WindowObservation& o : problem_.observations)
   {
     if (outlier[o.point])
       continue;
-    const StereoReprojectionFactor factor(camera, cam_from_world[o.keyframe], o.left, o.right);
-    const double* parameters[2] = { zero_correction, solution.points[o.point].data() };
-    Eigen::Vector4d residual;
-    outlier[o.point] = !factor.Evaluate(parameters, residual.data(), nullptr) || residual.squaredNorm() > threshold2;
+    const Eigen::Vector3d p = cam_from_world[o.keyframe] * solution.points[o.point];
+    outlier[o.point] =
+        !camera.stereoResidual(p, o.left, o.right, StereoReprojectionCost::kMinDepth, &residual, &jacobian) ||
+        residual.squaredNorm() > threshold2;
   }
   int rejected = 0;
   for (std::size_t i = 0; i < outlier.size(); ++i)

@@ -236,14 +236,17 @@ Minimum minimiseWithOwnSchur(const WindowParams& params, const WindowProblem& pr
   Eigen::VectorXd point_steps;
   WindowNormalEquations::Poses trial_poses(keyframes);
   WindowNormalEquations::Points trial_points(points);
+  auto damp_more = [&damping, &growth]() {
+    damping *= growth;
+    growth *= 2.0;
+  };
   while (minimum.iterations < params.max_iterations && minimum.final_cost > 0.0)
   {
     ++minimum.iterations;
     const double reduced_damping = damping;
     if (!equations.reduce(damping) || !equations.step(&pose_steps, &point_steps))
     {
-      damping *= growth;
-      growth *= 2.0;
+      damp_more();
       continue;
     }
     double state = 0.0;
@@ -269,8 +272,7 @@ Minimum minimiseWithOwnSchur(const WindowParams& params, const WindowProblem& pr
     if (!equations.cost(trial_poses, trial_points, &trial_cost) || !(trial_cost < minimum.final_cost) ||
         !(predicted > 0.0))
     {
-      damping *= growth;
-      growth *= 2.0;
+      damp_more();  // the step is rejected
       continue;
     }
     const double decrease = minimum.final_cost - trial_cost;

@@ -188,8 +188,8 @@ double WindowNormalEquations::predictedDecrease(const Eigen::VectorXd& pose_step
   for (int k : order_)
   {
     const WindowObservation& o = observations_[k];
-    const Eigen::Vector4d change =
-        pose_jacobian_[k] * pose_steps.segment<6>(6 * o.keyframe) + point_jacobian_[k] * point_steps.segment<3>(3 * o.point);
+    const Eigen::Vector4d change = pose_jacobian_[k] * pose_steps.segment<6>(6 * o.keyframe) +
+                                   point_jacobian_[k] * point_steps.segment<3>(3 * o.point);
     // 0.5 w (|r|^2 - |r + J d|^2)
     decrease -= weight_[k] * (residual_[k].dot(change) + 0.5 * change.squaredNorm());
   }
