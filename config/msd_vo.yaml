@@ -98,8 +98,10 @@ estimator:
   robust_final: false
   # Huber kernel width [px]
   huber_threshold_px: 1.0
-  # factor applied to the motion covariance
+  # factor applied to the motion covariance at a residual of 0.2 px
   covariance_scale: 20.0
+  # the factor grows as (residual / 0.2 px) to this power (0 = constant)
+  covariance_residual_exponent: 3.0
   # lower bound of the residual standard deviation in the covariance [px]
   residual_std_floor_px: 0.05
   # reference-frame pixel noise relative to current-frame noise, propagated through triangulation (0 = off)
@@ -160,8 +162,10 @@ window:
   max_correction_deg: 2.0
   # a refined keyframe's motion covariance from the window's marginal
   window_covariance: true
-  # factor applied to the window's motion covariance
+  # factor applied to the window's motion covariance at a residual of 0.2 px
   covariance_scale: 20.0
+  # the factor grows as (residual / 0.2 px) to this power (0 = constant)
+  covariance_residual_exponent: 3.5
 
 imu:
   # rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only

@@ -156,19 +156,22 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
   line("against poses.txt", msd_vo::computeMotionNees(sequence.groundTruth(), motions, covariances, tracked));
   const msd_vo::RetimedGroundTruth retimed =
       msd_vo::retimeQuantisedGroundTruth(sequence.groundTruth(), sequence.timestamps(), 0.01);
-  if (!retimed.applied)
-    return;
-  std::cout << "  the ground truth is time-quantised (samples of a 100 Hz clock, phase " << retimed.phase * 1000.0
-            << " ms): moved to the image times, its speed is " << retimed.roughness_before / retimed.roughness_after
-            << " times smoother\n";
-  line("against the re-timed ground truth", msd_vo::computeMotionNees(retimed.poses, motions, covariances, tracked));
+  if (retimed.applied)
+  {
+    std::cout << "  the ground truth is time-quantised (samples of a 100 Hz clock, phase " << retimed.phase * 1000.0
+              << " ms): moved to the image times, its speed is " << retimed.roughness_before / retimed.roughness_after
+              << " times smoother\n";
+    line("against the re-timed ground truth", msd_vo::computeMotionNees(retimed.poses, motions, covariances, tracked));
+  }
+  // The halves, against the better of the two, for fitting a calibration on one and checking it on the other.
+  const std::vector<Eigen::Isometry3d>& truth = retimed.applied ? retimed.poses : sequence.groundTruth();
   const std::size_t half = tracked.size() / 2;
   std::vector<bool> first(tracked.size(), false);
   std::vector<bool> second(tracked.size(), false);
   for (std::size_t i = 0; i < tracked.size(); ++i)
     (i < half ? first : second)[i] = tracked[i];
-  line("  first half", msd_vo::computeMotionNees(retimed.poses, motions, covariances, first));
-  line("  second half", msd_vo::computeMotionNees(retimed.poses, motions, covariances, second));
+  line("  first half", msd_vo::computeMotionNees(truth, motions, covariances, first));
+  line("  second half", msd_vo::computeMotionNees(truth, motions, covariances, second));
 }
 
 }  // namespace

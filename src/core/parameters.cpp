@@ -67,7 +67,10 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   v.visit("estimator/refinement_rounds", e.refinement_rounds, "solve / re-select inlier rounds after RANSAC");
   v.visit("estimator/robust_final", e.robust_final, "Huber weights in the final refinement");
   v.visit("estimator/huber_threshold_px", e.huber_threshold_px, "Huber kernel width [px]");
-  v.visit("estimator/covariance_scale", e.covariance_scale, "factor applied to the motion covariance");
+  v.visit("estimator/covariance_scale", e.covariance_scale,
+          "factor applied to the motion covariance at a residual of 0.2 px");
+  v.visit("estimator/covariance_residual_exponent", e.covariance_residual_exponent,
+          "the factor grows as (residual / 0.2 px) to this power (0 = constant)");
   v.visit("estimator/residual_std_floor_px", e.residual_std_floor_px,
           "lower bound of the residual standard deviation in the covariance [px]");
   v.visit("estimator/reference_noise_ratio", e.reference_noise_ratio,
@@ -120,7 +123,10 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "a refinement turning the newest keyframe more is refused [deg]");
   v.visit("window/window_covariance", w.window_covariance,
           "a refined keyframe's motion covariance from the window's marginal");
-  v.visit("window/covariance_scale", w.covariance_scale, "factor applied to the window's motion covariance");
+  v.visit("window/covariance_scale", w.covariance_scale,
+          "factor applied to the window's motion covariance at a residual of 0.2 px");
+  v.visit("window/covariance_residual_exponent", w.covariance_residual_exponent,
+          "the factor grows as (residual / 0.2 px) to this power (0 = constant)");
   ImuParams& i = p.imu;
   v.visit("imu/enabled", i.enabled,
           "rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only");

@@ -1,5 +1,6 @@
 #include "msd_vo/core/stereo_motion_estimator.h"
 
+#include "msd_vo/core/covariance_calibration.h"
 #include "msd_vo/core/parameter_check.h"
 #include "msd_vo/core/se3.h"
 
@@ -166,6 +167,7 @@ std::string EstimatorParams::validate() const
       .inRangeAbove("estimator/huber_threshold_px", huber_threshold_px, 0.0, 100.0)
       .inRange("estimator/reference_noise_ratio", reference_noise_ratio, 0.0, 100.0)
       .inRangeAbove("estimator/covariance_scale", covariance_scale, 0.0, 1e6)
+      .inRange("estimator/covariance_residual_exponent", covariance_residual_exponent, 0.0, 10.0)
       .inRangeAbove("estimator/residual_std_floor_px", residual_std_floor_px, 0.0, 100.0);
   return check.message();
 }
@@ -807,7 +809,9 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
   {
     return fail(EstimateStatus::NotConverged, "the normal equations of the final solve are singular");
   }
-  Matrix6d covariance = params_.covariance_scale * variance * normal.solve(Matrix6d::Identity());
+  Matrix6d covariance =
+      covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance *
+      normal.solve(Matrix6d::Identity());
   covariance = 0.5 * (covariance + covariance.transpose()).eval();
   const Eigen::LLT<Matrix6d> llt(covariance);
   const double rms = std::sqrt(ne.raw_squared_error / (4.0 * ne.used));

@@ -1,5 +1,6 @@
 #include "msd_vo/core/window_bundle_adjuster.h"
 
+#include "msd_vo/core/covariance_calibration.h"
 #include "msd_vo/core/parameter_check.h"
 #include "msd_vo/core/se3.h"
 #include "msd_vo/core/stereo_reprojection_cost.h"
@@ -55,7 +56,8 @@ std::string WindowParams::validate() const
       .inRange("window/min_points", min_points, 3, 1000000)
       .inRangeAbove("window/max_correction_m", max_correction_m, 0.0, 1000.0)
       .inRangeAbove("window/max_correction_deg", max_correction_deg, 0.0, 180.0)
-      .inRangeAbove("window/covariance_scale", covariance_scale, 0.0, 1e6);
+      .inRangeAbove("window/covariance_scale", covariance_scale, 0.0, 1e6)
+      .inRange("window/covariance_residual_exponent", covariance_residual_exponent, 0.0, 10.0);
   return check.message();
 }
 
@@ -418,7 +420,8 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     {
       const double dof = std::max(1.0, residuals - 3.0 * used_points - 6.0 * (keyframes - 1));
       const double variance = std::max(2.0 * minimum.final_cost / dof, 0.05 * 0.05);
-      relative *= params_.covariance_scale * variance;
+      relative *= covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) *
+                  variance;
       const Eigen::LLT<Matrix6d> llt(relative);
       if (relative.allFinite() && llt.info() == Eigen::Success)
       {

@@ -198,9 +198,10 @@ TEST_P(WindowBundleAdjusterTest, RecoversKnownPosesAndKeepsTheOldestFixed)
 TEST_P(WindowBundleAdjusterTest, CovarianceOfTheLastMotionIsConsistentWithTheNoise)
 {
   // 0.5 px noise on every coordinate: over 40 noise draws, the mean NEES of the newest motion
-  // (6 dof) against the truth is near 6 with covariance_scale 1.
+  // (6 dof) against the truth is near 6 with a calibration factor of 1.
   WindowParams params = windowParams();
   params.covariance_scale = 1.0;
+  params.covariance_residual_exponent = 0.0;
   double nees = 0.0;
   const int draws = 40;
   for (int draw = 0; draw < draws; ++draw)
@@ -228,6 +229,37 @@ TEST_P(WindowBundleAdjusterTest, CovarianceOfTheLastMotionIsConsistentWithTheNoi
   nees /= draws;
   EXPECT_GT(nees, 3.0);
   EXPECT_LT(nees, 10.0);
+}
+
+TEST_P(WindowBundleAdjusterTest, CovarianceGrowsWithTheResidualByItsExponent)
+{
+  // The factor is covariance_scale * (s / 0.2 px)^exponent: with 0.5 px noise (s > 0.2 px) each
+  // step of the exponent multiplies the covariance by the same s / 0.2 > 1, and the same poses.
+  KnownWindow scene(150, 0.0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (auto& o : scene.perturbed.observations)
+  {
+    o.left += Eigen::Vector2d(noise(rng), noise(rng));
+    o.right += Eigen::Vector2d(noise(rng), noise(rng));
+  }
+  WindowParams params = windowParams();
+  std::vector<WindowSolution> solutions;
+  for (const double exponent : { 0.0, 1.0, 2.0 })
+  {
+    params.covariance_residual_exponent = exponent;
+    solutions.push_back(WindowBundleAdjuster(params).solve(scene.camera, scene.perturbed));
+    ASSERT_EQ(solutions.back().status, WindowStatus::Refined) << solutions.back().reason;
+    ASSERT_TRUE(solutions.back().has_covariance);
+    EXPECT_TRUE(solutions.back().poses[4].matrix() == solutions.front().poses[4].matrix());
+  }
+  const double step = solutions[1].motion_covariance(0, 0) / solutions[0].motion_covariance(0, 0);
+  EXPECT_GT(step, 2.0);  // s / 0.2 px with s near 0.5 px
+  EXPECT_LT(step, 3.0);
+  EXPECT_LT((solutions[1].motion_covariance - step * solutions[0].motion_covariance).norm(),
+            1e-9 * solutions[1].motion_covariance.norm());
+  EXPECT_LT((solutions[2].motion_covariance - step * solutions[1].motion_covariance).norm(),
+            1e-9 * solutions[2].motion_covariance.norm());
 }
 
 TEST_P(WindowBundleAdjusterTest, TooFewPointsFallsBack)
@@ -475,6 +507,50 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   const double error_window = finalPositionError(windowed);
   std::cout << "final position error: frame-to-frame " << error_f2f << " m, window " << error_window << " m\n";
   EXPECT_LT(error_window, error_f2f);
+}
+
+/// Mean NEES (6 dof) of the frame-to-frame motions of @p results against the drive's ground truth.
+double meanMotionNees(const SyntheticDrive& drive, const std::vector<FrameResult>& results)
+{
+  double sum = 0.0;
+  for (std::size_t i = 1; i < results.size(); ++i)
+  {
+    const Eigen::Isometry3d truth = drive.ground_truth[i - 1].inverse() * drive.ground_truth[i];
+    const Eigen::Isometry3d error = results[i].motion.inverse() * truth;  // true = estimate * Exp(e)
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = error.translation();
+    const Eigen::AngleAxisd rotation(error.linear());
+    e.tail<3>() = rotation.angle() * rotation.axis();
+    sum += e.dot(results[i].motion_covariance.ldlt().solve(e));
+  }
+  return sum / static_cast<double>(results.size() - 1);
+}
+
+TEST(SlidingWindowPipeline, CovarianceIsCalibratedOnCleanSyntheticImagesToo)
+{
+  // The calibration factor grows with the residual (covarianceCalibration): fitted on KITTI, whose
+  // residuals are larger, it must not leave the covariance of the clean synthetic images 5-10
+  // times too large, as a constant factor of 20 does. The benchmark drives of 300 frames read
+  // 3.7-9.4 (README, Results); these first 60 frames of a street about 2.9 (constant: 0.9).
+  const SyntheticDrive full_size(60, 1241, 376, &makeSyntheticTrajectory);
+  auto run = [&full_size](double estimator_exponent, double window_exponent) {
+    StereoOdometryParams params;
+    params.estimator.covariance_residual_exponent = estimator_exponent;
+    params.window.covariance_residual_exponent = window_exponent;
+    StereoOdometry odometry(full_size.options.camera, params);
+    std::vector<FrameResult> results;
+    full_size.feed(odometry, 0, full_size.options.frames, &results);
+    return meanMotionNees(full_size, results);
+  };
+  const StereoOdometryParams defaults;
+  const double calibrated =
+      run(defaults.estimator.covariance_residual_exponent, defaults.window.covariance_residual_exponent);
+  const double constant_factor = run(0.0, 0.0);
+  std::cout << "mean NEES of the motions: calibrated " << calibrated << ", constant factor " << constant_factor << "\n";
+  EXPECT_GT(calibrated, 2.0);
+  EXPECT_LT(calibrated, 12.0);
+  EXPECT_GT(calibrated, 2.5 * constant_factor);
+  EXPECT_LT(constant_factor, 1.5);
 }
 
 TEST(SlidingWindowPipeline, ExposureStepsAreMeasuredAndSwitchTheRefinementsCost)

@@ -1,5 +1,7 @@
 #include "msd_vo/core/stereo_motion_estimator.h"
 
+#include "msd_vo/core/covariance_calibration.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -410,6 +412,7 @@ TEST(StereoMotionEstimator, CovarianceIsConsistentWithTheError)
   std::mt19937 rng(9);
   EstimatorParams params;
   params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
+  params.covariance_residual_exponent = 0.0;
   params.inlier_threshold_px = 5.0;
   StereoMotionEstimator estimator(params);
   const int trials = 200;
@@ -438,6 +441,7 @@ TEST(StereoMotionEstimator, ReferenceNoiseModelKeepsTheCovarianceConsistent)
   const StereoCamera camera = kittiCamera();
   EstimatorParams params;
   params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
+  params.covariance_residual_exponent = 0.0;
   params.inlier_threshold_px = 4.0;
   double mean_nees[2] = { 0.0, 0.0 };
   for (const int model : { 0, 1 })
@@ -572,6 +576,7 @@ TEST(StereoMotionEstimator, JointRefinementCovarianceIsConsistent)
   std::mt19937 rng(23);
   EstimatorParams params;
   params.covariance_scale = 1.0;  // the model itself; the default adds the calibration for real images
+  params.covariance_residual_exponent = 0.0;
   params.inlier_threshold_px = 4.0;
   StereoMotionEstimator estimator(params);
   const int trials = 200;
@@ -628,6 +633,47 @@ TEST(StereoMotionEstimator, CovarianceScaleMultipliesTheCovariance)
   ASSERT_EQ(plain.status, EstimateStatus::Ok) << plain.reason;
   ASSERT_EQ(scaled.status, EstimateStatus::Ok) << scaled.reason;
   EXPECT_LT((scaled.covariance - 4.0 * plain.covariance).norm(), 1e-12 * scaled.covariance.norm());
+}
+
+TEST(CovarianceCalibration, IsTheScaleAtTheReferenceResidualAndGrowsWithItsPower)
+{
+  EXPECT_DOUBLE_EQ(covarianceCalibration(0.2 * 0.2, 20.0, 3.5), 20.0);
+  EXPECT_DOUBLE_EQ(covarianceCalibration(0.4 * 0.4, 20.0, 3.0), 160.0);
+  EXPECT_DOUBLE_EQ(covarianceCalibration(0.1 * 0.1, 20.0, 2.0), 5.0);
+  EXPECT_DOUBLE_EQ(covarianceCalibration(0.7 * 0.7, 20.0, 0.0), 20.0);
+}
+
+TEST(StereoMotionEstimator, CovarianceGrowsWithTheResidualByItsExponent)
+{
+  // 0.5 px noise: s is above the 0.2 px of the calibration, so each step of the exponent
+  // multiplies the covariance by the same s / 0.2 px > 1, with the same motion; 0.05 px noise: by
+  // the same factor < 1.
+  const StereoCamera camera = kittiCamera();
+  for (const double pixel_noise : { 0.5, 0.05 })
+  {
+    std::mt19937 rng(12);
+    const Scene scene = makeScene(rng, camera, randomMotion(rng, 1.0, 2.0 * kDeg), 100, pixel_noise, 0.0);
+    EstimatorParams params;
+    std::vector<MotionEstimate> estimates;
+    for (const double exponent : { 0.0, 1.0, 2.0 })
+    {
+      params.covariance_residual_exponent = exponent;
+      estimates.push_back(StereoMotionEstimator(params).estimate(camera, scene.data, Eigen::Isometry3d::Identity()));
+      ASSERT_EQ(estimates.back().status, EstimateStatus::Ok) << estimates.back().reason;
+      EXPECT_TRUE(estimates.back().cur_from_ref.matrix() == estimates.front().cur_from_ref.matrix());
+    }
+    const double step = estimates[1].covariance(0, 0) / estimates[0].covariance(0, 0);
+    // s is the estimator's residual scale (whitened by the triangulation's information), not the
+    // noise itself: only its side of 0.2 px is certain.
+    if (pixel_noise > 0.2)
+      EXPECT_GT(step, 1.2) << pixel_noise;
+    else
+      EXPECT_LT(step, 0.8) << pixel_noise;
+    EXPECT_LT((estimates[1].covariance - step * estimates[0].covariance).norm(),
+              1e-9 * estimates[1].covariance.norm());
+    EXPECT_LT((estimates[2].covariance - step * estimates[1].covariance).norm(),
+              1e-9 * estimates[2].covariance.norm());
+  }
 }
 
 TEST(StereoMotionEstimator, DegenerateInputGivesAStatusAndNoNaN)

@@ -58,12 +58,16 @@ struct EstimatorParams
   /// camera moves through points at several depths; the caller accumulates it over frames (see
   /// StereoOdometry) and passes that as a prior.
   bool estimate_disparity_offset = true;
-  /// Calibration factor multiplying the covariance [-], > 0. The normal equations assume independent
-  /// pixel errors; real matches share errors (calibration, refinement, the disparity offset) that
-  /// do not average out over a hundred inliers. 20 was calibrated on the first half of KITTI raw
-  /// 2011_09_26_drive_0001 against its GPS/INS ground truth moved to the image times (mean NEES
-  /// 132 -> 6.6); on the second half it gives 5.8. On clean synthetic images it is conservative (~1).
+  /// Calibration factor multiplying the covariance at a residual of 0.2 px [-], > 0. The normal
+  /// equations assume independent pixel errors; real matches share errors (calibration,
+  /// refinement, the disparity offset) that do not average out over a hundred inliers. 20 was
+  /// calibrated on the first half of KITTI raw 2011_09_26_drive_0001 against its GPS/INS ground
+  /// truth moved to the image times (mean NEES 132 -> 6.6 as a constant factor).
   double covariance_scale = 20.0;
+  /// The factor grows as (residual / 0.2 px) to this power [-], 0-10 (0: constant); see
+  /// covarianceCalibration(). 3 was fitted on the first half of the synthetic street (a constant
+  /// factor of 20 left its NEES at 1.1, 3 gives 7.2 frame-to-frame); the KITTI frames then read 5.0.
+  double covariance_residual_exponent = 3.0;
   double residual_std_floor_px = 0.05;  ///< lower bound on the residual standard deviation used for the
                                         ///< covariance, keeps it positive definite on noise-free data [px], > 0
   unsigned int seed = 42;               ///< RANSAC random seed (std::mt19937), applied at every estimate()
@@ -164,7 +168,8 @@ Eigen::Matrix<double, 6, 1> leftPerturbationBetween(const Eigen::Isometry3d& est
  * Gauss-Newton on the stereo reprojection error, then Gauss-Newton on the inliers; the final
  * normal equations give the covariance.
  *
- * Covariance of delta: Sigma = covariance_scale * s^2 * (J^T W J)^-1 over the n final inliers, with
+ * Covariance of delta: Sigma = c * s^2 * (J^T W J)^-1 over the n final inliers, with
+ * c = covarianceCalibration(s^2, covariance_scale, covariance_residual_exponent) and
  * s^2 = max(sum r^T W r / (4 n - 6), residual_std_floor_px^2) the estimated variance of one image
  * coordinate and W = I (reference_noise_ratio = 0) or each point's information matrix (see
  * EstimatorParams::reference_noise_ratio). With Huber weights (robust_final) they multiply W.

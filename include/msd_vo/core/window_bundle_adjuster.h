@@ -53,8 +53,12 @@ struct WindowParams
   /// With the window: the motion covariance of a refined keyframe is the window's marginal of the
   /// motion since the previous keyframe (otherwise the two-frame estimate's, as without the window).
   bool window_covariance = true;
-  /// Calibration factor of the window covariance [-], > 0 (see estimator/covariance_scale).
+  /// Calibration factor of the window covariance at a residual of 0.2 px [-], > 0 (see
+  /// covarianceCalibration() and estimator/covariance_scale).
   double covariance_scale = 20.0;
+  /// The factor grows as (residual / 0.2 px) to this power [-], 0-10 (0: constant). 3.5 was fitted
+  /// on the first half of the synthetic street (NEES 0.8 with a constant 20, 6.3 with 3.5).
+  double covariance_residual_exponent = 3.5;
 
   /// @return empty when consistent, otherwise what to change.
   std::string validate() const;
