@@ -16,9 +16,9 @@ constexpr double kCalibrationResidualPx = 0.2;
  * The normal equations take every image coordinate's error as independent. The errors they leave
  * out (the calibration, the rectification, lens distortion, the refinement's patch anchoring) are
  * shared by many matches and do not average out, and they grow with how badly the images fit the
- * model: on KITTI (s about 0.21 px) the motion errors are about 11 times the uncalibrated
- * covariance, on clean synthetic images (s about 0.13 px) about 3 times. A factor that grows with
- * s covers both; exponent 0 is a constant factor.
+ * model: on KITTI (s about 0.21 px) the mean NEES of the motions is about 22 times the 6 of a
+ * consistent covariance when uncalibrated, on clean synthetic images (s about 0.13 px) 3-6 times.
+ * A factor that grows with s covers both; exponent 0 is a constant factor.
  * @param residual_variance_px2 s^2, the residual variance of one image coordinate [px^2], > 0
  */
 inline double covarianceCalibration(double residual_variance_px2, double scale, double exponent)
