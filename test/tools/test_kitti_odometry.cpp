@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -212,6 +213,25 @@ TEST_F(KittiOdometryProgram, BadConfigFileExitsTwoNamingIt)
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(config), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("matcher/knn_typo"), std::string::npos) << r.err;
+}
+
+TEST_F(KittiOdometryProgram, RealDriveCovarianceIsCalibrated)
+{
+  // The calibration's fit (README, Results): the mean NEES of kitti_raw_0001's motions against
+  // its re-timed ground truth is in 3-12 (5.2 when fitted), and both halves are printed.
+  const char* data = std::getenv("MSD_VO_DATA");
+  if (data == nullptr)
+    GTEST_SKIP() << "MSD_VO_DATA is not set (e.g. MSD_VO_DATA=/work/shared/data)";
+  const ProgramRun r = run(quoted(std::string(data) + "/kitti_raw_0001") + " --output " + quoted(work_ + "/poses.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string label = "against the re-timed ground truth: NEES mean ";
+  const std::size_t at = r.out.find(label);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double nees = std::stod(r.out.substr(at + label.size()));
+  EXPECT_GT(nees, 3.0) << r.out;
+  EXPECT_LT(nees, 12.0) << r.out;
+  EXPECT_NE(r.out.find("first half: NEES mean "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("second half: NEES mean "), std::string::npos) << r.out;
 }
 
 }  // namespace
