@@ -232,7 +232,15 @@ fi
 python3 "${ROOT}/scripts/odometry_to_kitti.py" "${convert_args[@]}"
 images="$(python3 -c 'import sys, rosbag; print(rosbag.Bag(sys.argv[1]).get_message_count("/stereo/left/image_rect"))' "${bag}")"
 poses="$(grep -c . "${estimate}")"
-echo "images played: ${images}, odometry messages recorded: ${poses}, dropped: $((images - poses))"
+dropped=$((images - poses))
+echo "images played: ${images}, odometry messages recorded: ${poses}, dropped: ${dropped}"
+if [ "${dropped}" -gt 0 ]; then
+  # Not an error of the odometry's, but its figures are then not those of every frame.
+  echo "WARNING: ${dropped} of ${images} frames have no odometry: the odometry, the player or the recorder did" \
+       "not keep up (a busy or slow machine). The figures below are of the frames that were processed, with" \
+       "the gaps between them, and are not comparable with an offline run; on an idle machine, or with a lower" \
+       "--rate (now ${rate}), every frame is processed." >&2
+fi
 if [ "${has_truth}" = true ]; then
   "${bin}/evaluate_odometry" "${ground_truth}" "${estimate}" --plot "${plot}" \
     --title "msd_vo through ROS ($(basename "${sequence}"), rate ${rate})" | tee "${output}/evaluation.txt"
