@@ -140,6 +140,8 @@ window:
   anchor_tracks: true
   # bucketing keeps already tracked matches first (the longest tracks first)
   prefer_tracked: false
+  # a track enters the refinement when this many of the window's keyframes have seen it
+  min_track_keyframes: 2
   # a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]
   outlier_threshold_px: 0.0
   # robust loss of the window's reprojection error: huber, cauchy or none

@@ -105,6 +105,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "refine each observation of a track against its patch where it was born");
   v.visit("window/prefer_tracked", w.prefer_tracked,
           "bucketing keeps already tracked matches first (the longest tracks first)");
+  v.visit("window/min_track_keyframes", w.min_track_keyframes,
+          "a track enters the refinement when this many of the window's keyframes have seen it");
   v.visit("window/outlier_threshold_px", w.outlier_threshold_px,
           "a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]");
   v.visit("window/loss", w.loss, "robust loss of the window's reprojection error: huber, cauchy or none");

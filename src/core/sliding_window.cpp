@@ -88,7 +88,7 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
     for (const TrackObservation& o : keyframe.observations)
     {
       const Track& track = tracks_[o.track];
-      if (track.observations < 2)
+      if (track.observations < params_.min_track_keyframes)
         continue;
       auto found = point_of_track_.find(o.track);
       if (found == point_of_track_.end())

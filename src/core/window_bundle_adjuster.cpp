@@ -44,6 +44,9 @@ std::string WindowParams::validate() const
 {
   ParameterCheck check;
   check.inRange("window/window_size", window_size, 1, 100)
+      .inRange("window/min_track_keyframes", min_track_keyframes, 2, 100)
+      .rule(window_size == 1 || min_track_keyframes <= window_size, "window/min_track_keyframes",
+            min_track_keyframes, "must be at most window/window_size")
       .rule(loss == "huber" || loss == "cauchy" || loss == "none", "window/loss", loss,
             "must be huber, cauchy or none")
       .inRange("window/outlier_threshold_px", outlier_threshold_px, 0.0, 1000.0)

@@ -80,6 +80,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "window/window_size", { "0", "101" } },
     { "window/anchor_tracks", {} },
     { "window/prefer_tracked", {} },
+    { "window/min_track_keyframes", { "1", "101", "9" } },
     { "window/outlier_threshold_px", { "-1", "1001" } },
     { "window/loss", { "bogus" } },
     { "window/loss_scale_px", { "0" } },

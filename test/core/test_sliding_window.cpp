@@ -432,6 +432,40 @@ TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
   }
 }
 
+TEST(SlidingWindow, OnlyTracksSeenByEnoughKeyframesEnterTheRefinement)
+{
+  // KnownWindow's 150 points: tracks 0..99 seen by all five keyframes, 100..149 by the last two.
+  const KnownWindow scene(150, 0.0);
+  auto observations = [&](int f) {
+    std::vector<TrackObservation> out;
+    for (int i = 0; i < 150; ++i)
+    {
+      if (i >= 100 && f < 3)
+        continue;
+      const Eigen::Vector3d p = scene.truth.poses[f].inverse() * scene.truth.points[i];
+      out.push_back(TrackObservation{ i, scene.camera.projectLeft(p), scene.camera.projectRight(p) });
+    }
+    return out;
+  };
+  for (const int min_keyframes : { 2, 3 })
+  {
+    WindowParams params = windowParams();
+    params.min_track_keyframes = min_keyframes;
+    SlidingWindow window(params);
+    window.restart(scene.truth.poses[0]);
+    for (const TrackObservation& o : observations(0))
+      window.observeNewest(o);
+    for (int f = 1; f < 5; ++f)
+      window.addKeyframe(scene.truth.poses[f], observations(f));
+    const WindowSolution solution = window.refine(scene.camera);
+    ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
+    EXPECT_EQ(solution.points.size(), min_keyframes == 2 ? 150u : 100u) << min_keyframes;
+    Eigen::Vector3d point;
+    int seen = 0;
+    EXPECT_EQ(window.refinedPoint(120, &point, &seen), min_keyframes == 2) << min_keyframes;
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The window in the pipeline.
 

@@ -28,6 +28,10 @@ struct WindowParams
   /// Bucketing keeps the already tracked matches of a block first (the longest tracks first), the
   /// most similar ones after them, so that tracks grow longer.
   bool prefer_tracked = false;
+  /// A track enters the refinement when this many keyframes of the window have seen it [count],
+  /// 2 up to window_size. 3 leaves out the tracks seen by the last two keyframes only (README,
+  /// Sliding window: better on both KITTI clips' translation, worse on the synthetic drives).
+  int min_track_keyframes = 2;
   /// After a refinement, a track with an observation whose stereo reprojection error (norm of the
   /// 4 residuals) exceeds this leaves the window for good, every observation of it, and later ones
   /// are ignored: a moving object or a match that jumped to another point [px]; 0 keeps every track.
