@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -377,6 +378,18 @@ TEST(SlidingWindow, KeepsTheLastKeyframesAndTheirTracks)
   EXPECT_EQ(window.tracks(), 0);
 }
 
+/// Restarts @p window at KnownWindow's first pose with observations(0), then adds its keyframes
+/// 1-4 with observations(f).
+void feedKnownWindow(const KnownWindow& scene, const std::function<std::vector<TrackObservation>(int)>& observations,
+                     SlidingWindow* window)
+{
+  window->restart(scene.truth.poses[0]);
+  for (const TrackObservation& o : observations(0))
+    window->observeNewest(o);
+  for (int f = 1; f < 5; ++f)
+    window->addKeyframe(scene.truth.poses[f], observations(f));
+}
+
 TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
 {
   // KnownWindow's five keyframes and 150 static points as tracks 0..149, and track 150, a point
@@ -399,11 +412,7 @@ TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
   {
     params.outlier_threshold_px = threshold;
     SlidingWindow window(params);
-    window.restart(scene.truth.poses[0]);
-    for (const TrackObservation& o : observations(0))
-      window.observeNewest(o);
-    for (int f = 1; f < 5; ++f)
-      window.addKeyframe(scene.truth.poses[f], observations(f));
+    feedKnownWindow(scene, observations, &window);
     ASSERT_EQ(window.tracks(), 151);
     const WindowSolution solution = window.refine(scene.camera);
     ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
@@ -452,11 +461,7 @@ TEST(SlidingWindow, OnlyTracksSeenByEnoughKeyframesEnterTheRefinement)
     WindowParams params = windowParams();
     params.min_track_keyframes = min_keyframes;
     SlidingWindow window(params);
-    window.restart(scene.truth.poses[0]);
-    for (const TrackObservation& o : observations(0))
-      window.observeNewest(o);
-    for (int f = 1; f < 5; ++f)
-      window.addKeyframe(scene.truth.poses[f], observations(f));
+    feedKnownWindow(scene, observations, &window);
     const WindowSolution solution = window.refine(scene.camera);
     ASSERT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
     EXPECT_EQ(solution.points.size(), min_keyframes == 2 ? 150u : 100u) << min_keyframes;
