@@ -424,7 +424,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_stereo_odometry msd_vo_core msd_vo_dataset msd_vo_eval)
   # the sliding window: cost Jacobians, bundle adjustment, planted fallbacks, the window in the pipeline
   catkin_add_gtest(test_sliding_window test/core/test_sliding_window.cpp)
-  target_link_libraries(test_sliding_window msd_vo_core msd_vo_dataset)
+  target_link_libraries(test_sliding_window msd_vo_core msd_vo_dataset msd_vo_eval)
   # the gyro integrator, its bias estimate and bad gyro samples (no images)
   catkin_add_gtest(test_gyro_prediction test/core/test_gyro_prediction.cpp)
   target_link_libraries(test_gyro_prediction msd_vo_core)

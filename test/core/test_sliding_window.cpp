@@ -5,6 +5,7 @@
 #include "msd_vo/core/stereo_odometry.h"
 #include "msd_vo/core/stereo_reprojection_cost.h"
 #include "msd_vo/core/window_bundle_adjuster.h"
+#include "msd_vo/eval/motion_nees.h"
 
 #include "synthetic_drive.h"
 
@@ -548,21 +549,19 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   EXPECT_LT(error_window, error_f2f);
 }
 
-/// Mean NEES (6 dof) of the frame-to-frame motions of @p results against the drive's ground truth.
+/// Mean NEES (6 dof) of the frame-to-frame motions of @p results against the drive's ground truth,
+/// computed as kitti_odometry's covariance check does.
 double meanMotionNees(const SyntheticDrive& drive, const std::vector<FrameResult>& results)
 {
-  double sum = 0.0;
-  for (std::size_t i = 1; i < results.size(); ++i)
+  std::vector<Eigen::Isometry3d> motions;
+  std::vector<Covariance6d> covariances;
+  for (const FrameResult& result : results)
   {
-    const Eigen::Isometry3d truth = drive.ground_truth[i - 1].inverse() * drive.ground_truth[i];
-    const Eigen::Isometry3d error = results[i].motion.inverse() * truth;  // true = estimate * Exp(e)
-    Eigen::Matrix<double, 6, 1> e;
-    e.head<3>() = error.translation();
-    const Eigen::AngleAxisd rotation(error.linear());
-    e.tail<3>() = rotation.angle() * rotation.axis();
-    sum += e.dot(results[i].motion_covariance.ldlt().solve(e));
+    motions.push_back(result.motion);
+    covariances.push_back(result.motion_covariance);
   }
-  return sum / static_cast<double>(results.size() - 1);
+  const std::vector<Eigen::Isometry3d> truth(drive.ground_truth.begin(), drive.ground_truth.begin() + results.size());
+  return computeMotionNees(truth, motions, covariances, std::vector<bool>(results.size(), true)).mean;
 }
 
 TEST(SlidingWindowPipeline, CovarianceIsCalibratedOnCleanSyntheticImagesToo)
