@@ -229,6 +229,9 @@ bool refineMatch(const cv::Mat& anchor, const cv::Point& anchor_point, const cv:
   return refiner.setAnchor(anchor, anchor_point) && refiner.refine(target, start, refined, patch_cost);
 }
 
+// Hand-written: cv::mean on the 7x7 patch took 12 times as long (0.62 against 0.05 ms for 2000
+// patches, about the matches of one frame times four images) and rounds differently in the last
+// bit; this runs for every match of every frame.
 double patchBrightness(const cv::Mat& image, const cv::Point& centre, int radius)
 {
   if (!inside(image, centre, radius))
