@@ -18,7 +18,7 @@ Options:
                   poses.txt) instead of the synthetic sequence; evaluated when it has poses.txt
   --frames N      frames to use (default: the synthetic default, 300; a KITTI folder: all)
   --scenario NAME the synthetic drive of make_synthetic_sequence --scenario NAME (street, the
-                  default; fast_turns, handheld, turns, highway, exposure, traffic:
+                  default; fast_turns, handheld, turns, highway, exposure, traffic, truck:
                   make_synthetic_sequence --help)
   --rate R        playback speed factor of rosbag play (default 1)
   --output DIR    where everything goes (default: $MSD_VO_WS/ros_demo)

@@ -1154,6 +1154,20 @@ SurfaceTexture carBodyTexture(SeededRandom& random)
   return texture;
 }
 
+SurfaceTexture truckBoxTexture(SeededRandom& random)
+{
+  // A printed cargo box: lettering and pictures at several scales, as contrasted as a facade.
+  SurfaceTexture texture = noiseTexture(random, 90.0, 170.0, 20.0, 1.5, 4);
+  texture.shapes = {
+    shapeLayer(random.uniform(1.5, 2.5), random.uniform(1.0, 1.6), 0.6, 0.4, 0.85, -80.0, 80.0, false),  // pictures
+    shapeLayer(0.45, 0.6, 0.55, 0.4, 0.8, -90.0, 90.0, false),                                           // letters
+    shapeLayer(0.25, 0.25, 0.45, 0.3, 0.9, -70.0, 70.0, true),
+    shapeLayer(0.1, 0.13, 0.45, 0.3, 0.9, -60.0, 60.0, false),
+    shapeLayer(0.05, 0.05, 0.4, 0.4, 0.9, -45.0, 45.0, true),
+  };
+  return texture;
+}
+
 SurfaceTexture glassTexture(SeededRandom& random)
 {
   SurfaceTexture texture = noiseTexture(random, 30.0, 70.0, 25.0, 0.8, 4);
@@ -1214,6 +1228,23 @@ CarShape CarShape::draw(SeededRandom& random)
   car.glass = glassTexture(random);
   car.chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
   return car;
+}
+
+CarShape CarShape::drawTruck(SeededRandom& random)
+{
+  // The "cabin" of addCar is the cargo box: it starts 0.15 m behind the front and ends at the back.
+  // Its print is as contrasted as a facade, so that its features outnumber the street's.
+  CarShape truck;
+  truck.length = random.uniform(11.0, 13.0);
+  truck.width = 2.5;
+  truck.kerb_gap = 0.3;
+  truck.hood = 0.15;
+  truck.trunk = 0.0;
+  truck.roof = random.uniform(3.6, 4.0);
+  truck.body = carBodyTexture(random);
+  truck.glass = truckBoxTexture(random);
+  truck.chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
+  return truck;
 }
 
 void SyntheticWorld::addCar(const CarShape& car, const Eigen::Vector2d& footprint_lo,

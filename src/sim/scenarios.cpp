@@ -117,6 +117,13 @@ SyntheticTrajectory makeStreetWithTraffic(const SyntheticSequenceOptions& option
   return trajectory;
 }
 
+SyntheticTrajectory makeStreetWithCrossingTruck(const SyntheticSequenceOptions& options)
+{
+  SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
+  trajectory.traffic = makeCrossingTruck(trajectory, options);
+  return trajectory;
+}
+
 void openRoadside(SyntheticSequenceOptions& options)
 {
   // A highway's roadside: a wide road, no parked cars, buildings far back (sparse near structure,
@@ -153,6 +160,8 @@ const std::vector<SyntheticScenario>& syntheticScenarios()
       &makeStreet, &exposureSteps },
     { "traffic", "the default street with traffic: an oncoming stream, cars ahead, cars crossing each corner",
       &makeStreetWithTraffic },
+    { "truck", "the default street; at its first corner a box truck crosses just in front, filling most of the view",
+      &makeStreetWithCrossingTruck },
   };
   return table;
 }

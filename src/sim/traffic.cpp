@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <sstream>
 #include <stdexcept>
 
 namespace msd_vo
@@ -79,19 +81,47 @@ bool keepsClear(const TrafficCar& car, const CameraTrack& track, double min_clea
   return true;
 }
 
-}  // namespace
-
-std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
-                                    const TrafficParams& params)
+/// When the drive passes nearest @p corner [s]; nothing when it ends more than 15 m before it.
+std::optional<double> arrivalAt(const SyntheticTrajectory& trajectory, const Eigen::Vector2d& corner)
 {
-  if (trajectory.streets.empty() || trajectory.T_world_left.size() != trajectory.times.size() ||
-      trajectory.times.empty())
-    throw std::invalid_argument("makeTraffic: the trajectory has no streets or no frames");
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < trajectory.T_world_left.size(); ++i)
+  {
+    if ((trajectory.T_world_left[i].translation().head<2>() - corner).norm() <
+        (trajectory.T_world_left[nearest].translation().head<2>() - corner).norm())
+      nearest = i;
+  }
+  if ((trajectory.T_world_left[nearest].translation().head<2>() - corner).norm() > 15.0)
+    return std::nullopt;
+  return trajectory.times[nearest];
+}
+
+/// The route through @p trajectory's streets: the first street's start, each corner, the last street's end.
+std::vector<Eigen::Vector2d> routeOf(const SyntheticTrajectory& trajectory)
+{
   const std::vector<StreetSegment>& streets = trajectory.streets;
   std::vector<Eigen::Vector2d> route = { streets.front().from };
   for (std::size_t k = 0; k + 1 < streets.size(); ++k)
     route.push_back(cornerOf(streets[k], streets[k + 1]));
   route.push_back(streets.back().to);
+  return route;
+}
+
+void checkTrajectory(const SyntheticTrajectory& trajectory, const char* who)
+{
+  if (trajectory.streets.empty() || trajectory.T_world_left.size() != trajectory.times.size() ||
+      trajectory.times.empty())
+    throw std::invalid_argument(std::string(who) + ": the trajectory has no streets or no frames");
+}
+
+}  // namespace
+
+std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
+                                    const TrafficParams& params)
+{
+  checkTrajectory(trajectory, "makeTraffic");
+  const std::vector<StreetSegment>& streets = trajectory.streets;
+  const std::vector<Eigen::Vector2d> route = routeOf(trajectory);
   const double length = routeLength(route);
   const double duration = trajectory.times.back() - trajectory.times.front();
   const double lane = options.trajectory.lane_offset;
@@ -128,16 +158,10 @@ std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const
   for (std::size_t k = 1; k < streets.size(); ++k)
   {
     const Eigen::Vector2d corner = route[k];
-    std::size_t nearest = 0;
-    for (std::size_t i = 1; i < trajectory.T_world_left.size(); ++i)
-    {
-      if ((trajectory.T_world_left[i].translation().head<2>() - corner).norm() <
-          (trajectory.T_world_left[nearest].translation().head<2>() - corner).norm())
-        nearest = i;
-    }
-    if ((trajectory.T_world_left[nearest].translation().head<2>() - corner).norm() > 15.0)
+    const std::optional<double> reached = arrivalAt(trajectory, corner);
+    if (!reached)
       continue;  // the drive ends before this corner
-    const double arrival = trajectory.times[nearest];
+    const double arrival = *reached;
     for (const bool with_the_drive : { true, false })
     {
       std::vector<Eigen::Vector2d> path = { streets[k].from, streets[k].to };
@@ -157,6 +181,41 @@ std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const
       traffic.push_back(car);
   }
   return traffic;
+}
+
+std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
+                                          const CrossingTruckParams& params)
+{
+  checkTrajectory(trajectory, "makeCrossingTruck");
+  const std::vector<StreetSegment>& streets = trajectory.streets;
+  const std::vector<Eigen::Vector2d> route = routeOf(trajectory);
+  SeededRandom random(options.seed ^ 0x510e527fU);
+  const CameraTrack track{ trajectory, options.camera.baseline };
+  for (std::size_t k = 1; k < streets.size(); ++k)
+  {
+    const std::optional<double> arrival = arrivalAt(trajectory, route[k]);
+    if (!arrival)
+      break;
+    // Along the street the drive turns into, in the lane nearer the drive first (it fills more
+    // of the view), its middle across the drive's lane params.lead_time before the drive gets there.
+    for (const bool with_the_drive : { false, true })
+    {
+      TrafficCar truck;
+      truck.route = { streets[k].from, streets[k].to };
+      if (!with_the_drive)
+        std::reverse(truck.route.begin(), truck.route.end());
+      truck.lane_offset = options.trajectory.lane_offset;
+      truck.speed = params.speed;
+      truck.start = distanceAlong(truck.route, route[k]) - params.speed * (*arrival - params.lead_time);
+      truck.shape = CarShape::drawTruck(random);
+      if (keepsClear(truck, track, params.min_clearance))
+        return { truck };
+    }
+  }
+  std::ostringstream why;
+  why << "makeCrossingTruck: no corner of the drive where the truck keeps " << params.min_clearance
+      << " m from the cameras (a drive of " << trajectory.times.size() << " frames)";
+  throw std::runtime_error(why.str());
 }
 
 }  // namespace msd_vo

@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <limits>
 #include <vector>
 
 namespace msd_vo
@@ -195,6 +197,54 @@ TEST(SyntheticTraffic, TheScenarioRendersTheStreetWithItsCars)
     frames_with_cars += fraction > 0.002 ? 1 : 0;
   }
   EXPECT_GE(frames_with_cars, 3u) << "of 12 frames";
+}
+
+// The truck scenario: one box truck, clear of both cameras, crossing just in front of the drive so
+// that at its frame it covers most of the view (the default 1241 x 376 px camera).
+TEST(SyntheticTraffic, TheTruckCrossesJustInFrontAndFillsMostOfTheView)
+{
+  SyntheticSequenceOptions options;
+  const SyntheticTrajectory street = makeScenarioTrajectory("street", options);
+  const SyntheticTrajectory truck = makeScenarioTrajectory("truck", options);
+  ASSERT_EQ(truck.traffic.size(), 1u);
+  EXPECT_GE(truck.traffic[0].shape.length, 11.0);
+  EXPECT_GE(truck.traffic[0].shape.roof, 3.6);
+  ASSERT_EQ(truck.T_world_left.size(), street.T_world_left.size());
+  EXPECT_TRUE(truck.T_world_left.back().matrix() == street.T_world_left.back().matrix()) << "the street's drive";
+  EXPECT_NO_THROW(makeSyntheticWorld(options, truck)) << "the world's own clearance check";
+
+  // The frame where the truck's middle is nearest the camera's axis, in front of it.
+  std::size_t frame = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < truck.T_world_left.size(); ++i)
+  {
+    const auto placement = placeTrafficCar(truck.traffic[0], truck.times[i]);
+    if (!placement)
+      continue;
+    const Eigen::Vector2d centre = 0.5 * (placement->lo + placement->hi);
+    const Eigen::Vector3d seen = truck.T_world_left[i].inverse() * Eigen::Vector3d(centre.x(), centre.y(), 1.5);
+    if (seen.z() > 0.0 && std::abs(seen.x()) < best)
+    {
+      best = std::abs(seen.x());
+      frame = i;
+    }
+  }
+  ASSERT_LT(best, 2.0) << "m: it crosses the camera's axis";
+  const SyntheticWorld town = makeSyntheticWorld(options, street);
+  cv::Mat street_left, street_right, truck_left, truck_right;
+  renderSyntheticFrame(town, options, street, frame, street_left, street_right);
+  renderSyntheticFrame(town, options, truck, frame, truck_left, truck_right);
+  cv::Mat changed;
+  cv::absdiff(street_left, truck_left, changed);
+  const double fraction = cv::countNonZero(changed > 12) / static_cast<double>(changed.total());
+  std::cout << "[          ] frame " << frame << ": " << 100.0 * fraction << " % of the pixels changed\n";
+  EXPECT_GT(fraction, 0.6) << "frame " << frame;
+
+  const TrafficCar again = makeScenarioTrajectory("truck", options).traffic.at(0);
+  EXPECT_EQ(again.start, truck.traffic[0].start) << "deterministic";
+  // A drive that ends before it reaches a corner leaves the truck no place.
+  options.frames = 30;
+  EXPECT_THROW(makeScenarioTrajectory("truck", options), std::runtime_error);
 }
 
 }  // namespace

@@ -133,6 +133,10 @@ struct CarShape
 
   /// @brief A car as makeTown draws its parked ones: 3.8-4.8 m long, 1.65-1.9 m wide, random paint.
   static CarShape draw(SeededRandom& random);
+
+  /// @brief A box truck: 11-13 m long, 2.5 m wide, its cargo box (printed with pictures and
+  ///        lettering, as contrasted as a facade) up to 3.6-4 m.
+  static CarShape drawTruck(SeededRandom& random);
 };
 
 /// @brief Parameters of the ray-casting renderer.

@@ -38,6 +38,28 @@ struct TrafficParams
 std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
                                     const TrafficParams& params = TrafficParams());
 
+/// @brief The truck of makeCrossingTruck.
+struct CrossingTruckParams
+{
+  double speed = 10.0;         ///< [m/s]
+  double lead_time = 1.4;      ///< its middle crosses the drive's lane this long before the drive reaches the corner [s]
+  double min_clearance = 1.5;  ///< it must keep this far from both cameras at every moment [m]
+};
+
+/**
+ * @brief One box truck (CarShape::drawTruck) crossing the first corner the drive turns at, just
+ *        in front of it, so that for about a second it fills most of the view: the case of a
+ *        moving object that outnumbers the static scene's features.
+ *
+ * It drives along the street the drive turns into, in the lane nearer the drive if it keeps
+ * params.min_clearance from both cameras there (checked at ten times the frame rate), else in
+ * the other lane, else at the next corner. Deterministic for a given trajectory and options.
+ * @throws std::invalid_argument when the trajectory has no streets or no frames
+ * @throws std::runtime_error when no corner of the drive leaves the truck enough clearance
+ */
+std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
+                                          const CrossingTruckParams& params = CrossingTruckParams());
+
 }  // namespace msd_vo
 
 #endif  // MSD_VO_SIM_TRAFFIC_H
