@@ -102,6 +102,8 @@ estimator:
   covariance_scale: 20.0
   # the factor grows as (residual / 0.2 px) to this power (0 = constant)
   covariance_residual_exponent: 3.0
+  # a motion that owes more than this share of its information along some direction to one point fails (1: no check)
+  max_point_information_share: 0.99
   # lower bound of the residual standard deviation in the covariance [px]
   residual_std_floor_px: 0.05
   # reference-frame pixel noise relative to current-frame noise, propagated through triangulation (0 = off)

@@ -4,7 +4,7 @@
 Header header
 
 string status            # "ok", "first_frame", "invalid_input", "too_few_corners", "too_few_matches",
-                         # "ransac_failed", "not_converged"
+                         # "ransac_failed", "not_converged", "unverifiable_motion"
 string reason            # why the status is not "ok" (empty when ok)
 bool ok                  # true when this frame's motion was estimated from the images
 bool reference_changed   # this frame became the reference frame for the next ones

@@ -5,6 +5,7 @@
 #include "msd_vo/core/se3.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -168,6 +169,7 @@ std::string EstimatorParams::validate() const
       .inRange("estimator/reference_noise_ratio", reference_noise_ratio, 0.0, 100.0)
       .inRangeAbove("estimator/covariance_scale", covariance_scale, 0.0, 1e6)
       .inRange("estimator/covariance_residual_exponent", covariance_residual_exponent, 0.0, 10.0)
+      .inRangeAbove("estimator/max_point_information_share", max_point_information_share, 0.0, 1.0)
       .inRangeAbove("estimator/residual_std_floor_px", residual_std_floor_px, 0.0, 100.0);
   return check.message();
 }
@@ -186,6 +188,8 @@ const char* toString(EstimateStatus status)
       return "ransac_failed";
     case EstimateStatus::NotConverged:
       return "not_converged";
+    case EstimateStatus::Unverifiable:
+      return "unverifiable";
   }
   return "unknown";
 }
@@ -254,8 +258,13 @@ Eigen::Matrix3d StereoMotionEstimator::triangulationJacobian(const StereoCamera&
 
 StereoMotionEstimator::NormalEquations StereoMotionEstimator::accumulate(
     const StereoCamera& camera, const std::vector<StereoCorrespondence>& data, const int* indices, int count,
-    const Eigen::Isometry3d& cur_from_ref, bool weighted) const
+    const Eigen::Isometry3d& cur_from_ref, bool weighted, PointBlocks* blocks) const
 {
+  if (blocks != nullptr)
+  {
+    blocks->information.clear();
+    blocks->index.clear();
+  }
   const bool robust = weighted && params_.robust_final;
   const bool reference_noise = weighted && params_.reference_noise_ratio > 0.0;
   NormalEquations ne;
@@ -312,6 +321,11 @@ StereoMotionEstimator::NormalEquations StereoMotionEstimator::accumulate(
     }
     ne.jtj.noalias() += weight * point_jtj;
     ne.jtr.noalias() += weight * point_jtr;
+    if (blocks != nullptr)
+    {
+      blocks->information.push_back(weight * point_jtj);
+      blocks->index.push_back(index);
+    }
     ne.squared_error += weight * squared;
     ne.raw_squared_error += raw_squared;
     ++ne.used;
@@ -410,6 +424,117 @@ void StereoMotionEstimator::selectInliers(const StereoCamera& camera, const Eige
       inliers->push_back(valid_[i]);
     }
   }
+}
+
+MotionEstimate StereoMotionEstimator::estimateRotation(const StereoCamera& camera,
+                                                       const std::vector<StereoCorrespondence>& data,
+                                                       const std::vector<int>& candidates,
+                                                       const Eigen::Isometry3d& start) const
+{
+  MotionEstimate result;
+  result.covariance = MotionEstimate::kUnknownVariance * Matrix6d::Identity();
+  result.cur_from_ref = start;
+  const auto fail = [&result](EstimateStatus status, const std::string& reason) {
+    result.status = status;
+    result.reason = reason;
+    return result;
+  };
+  // With the translation t held, a rotation phi moves a point as the left perturbation
+  // delta = B phi, B = [[t]x; I] (the rotation about the reference origin, not the current one):
+  // its normal equations are B^T H B, B^T g.
+  const Eigen::Vector3d t = start.translation();
+  Eigen::Matrix<double, 6, 3> b;
+  b.topRows<3>() << 0.0, -t.z(), t.y(), t.z(), 0.0, -t.x(), -t.y(), t.x(), 0.0;
+  b.bottomRows<3>().setIdentity();
+  Eigen::Isometry3d motion = start;
+  std::vector<int> inliers = candidates;
+  NormalEquations ne;
+  for (int round = 0; round < params_.refinement_rounds; ++round)
+  {
+    if (static_cast<int>(inliers.size()) < params_.min_inliers)
+    {
+      std::ostringstream reason;
+      reason << "rotation alone: " << inliers.size() << " inliers, need " << params_.min_inliers;
+      return fail(EstimateStatus::RansacFailed, reason.str());
+    }
+    bool converged = false;
+    for (int it = 0; it < params_.max_iterations && !converged; ++it)
+    {
+      ne = accumulate(camera, data, inliers.data(), static_cast<int>(inliers.size()), motion, true);
+      const Eigen::Matrix3d h = b.transpose() * ne.jtj * b;
+      const Eigen::LLT<Eigen::Matrix3d> llt(h);
+      if (ne.used < 3 || llt.info() != Eigen::Success)
+        return fail(EstimateStatus::NotConverged, "rotation alone: singular normal equations");
+      const Eigen::Vector3d phi = -llt.solve(b.transpose() * ne.jtr);
+      if (!phi.allFinite())
+        return fail(EstimateStatus::NotConverged, "rotation alone: non-finite step");
+      const double angle = phi.norm();
+      if (angle > 0.0)
+        motion.linear() = Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix() * motion.linear();
+      converged = angle < params_.convergence_step;
+    }
+    if (!converged)
+      return fail(EstimateStatus::NotConverged, "rotation alone: Gauss-Newton did not converge");
+    std::vector<int> next;
+    Eigen::Vector4d r;
+    for (int index : candidates)
+    {
+      if (residual(camera, data[index], motion, &r, nullptr) && r.norm() < params_.inlier_threshold_px)
+        next.push_back(index);
+    }
+    if (next == inliers)
+      break;
+    inliers.swap(next);
+  }
+  ne = accumulate(camera, data, inliers.data(), static_cast<int>(inliers.size()), motion, true);
+  const Eigen::Matrix3d h = b.transpose() * ne.jtj * b;
+  const Eigen::LLT<Eigen::Matrix3d> llt(h);
+  const double dof = 4.0 * ne.used - 3.0;
+  if (ne.used < params_.min_inliers || llt.info() != Eigen::Success || !(dof > 0.0))
+    return fail(EstimateStatus::RansacFailed, "rotation alone: too few inliers after re-selection");
+  const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
+  const double variance = std::max(ne.squared_error / dof, floor2);
+  const Eigen::Matrix3d rotation_covariance =
+      covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance *
+      llt.solve(Eigen::Matrix3d::Identity());
+  result.covariance.bottomRightCorner<3, 3>() = 0.5 * (rotation_covariance + rotation_covariance.transpose());
+  if (!result.covariance.allFinite() || !motion.matrix().allFinite())
+    return fail(EstimateStatus::NotConverged, "rotation alone: non-finite rotation or covariance");
+  result.status = EstimateStatus::Ok;
+  result.cur_from_ref = motion;
+  result.inliers = inliers;
+  result.rms_error_px = std::sqrt(ne.raw_squared_error / (4.0 * ne.used));
+  return result;
+}
+
+double StereoMotionEstimator::largestPointShare(const PointBlocks& blocks, const Matrix6d& total, int* point)
+{
+  // No library computes this diagnostic: it is the regression's leverage, per point and direction.
+  *point = -1;
+  const Eigen::LLT<Matrix6d> llt(total);
+  if (llt.info() != Eigen::Success)
+    return 1.0;
+  const Matrix6d inverse = llt.solve(Matrix6d::Identity());
+  const Eigen::TriangularView<const Matrix6d, Eigen::Lower> lower = llt.matrixL();
+  double largest = 0.0;
+  for (std::size_t i = 0; i < blocks.information.size(); ++i)
+  {
+    const Matrix6d& part = blocks.information[i];
+    // trace(H^-1 H_i) bounds the largest eigenvalue from above: most inliers need no eigensolver.
+    if ((inverse.cwiseProduct(part)).sum() <= largest)
+      continue;
+    // H^-1 H_i has the eigenvalues of the symmetric L^-1 H_i L^-T (H = L L^T).
+    Matrix6d whitened = lower.solve(part);
+    whitened = lower.solve(whitened.transpose()).transpose().eval();
+    const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(0.5 * (whitened + whitened.transpose()),
+                                                        Eigen::EigenvaluesOnly);
+    if (eigen.eigenvalues()(5) > largest)
+    {
+      largest = eigen.eigenvalues()(5);
+      *point = blocks.index[i];
+    }
+  }
+  return largest;
 }
 
 bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorrespondence>& data, const int* sample) const
@@ -773,7 +898,8 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
                                [&](int index) { return !residual(camera, data[index], motion, &r, nullptr); }),
                 inliers.end());
   const NormalEquations ne =
-      accumulate(camera, data, inliers.data(), static_cast<int>(inliers.size()), motion, true);
+      accumulate(camera, data, inliers.data(), static_cast<int>(inliers.size()), motion, true,
+                 params_.max_point_information_share < 1.0 ? &point_blocks_ : nullptr);
   result.inliers = inliers;
   if (ne.used < 3)
   {
@@ -801,6 +927,27 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
       result.disparity_offset_information = joint.offset_information;
     }
     result.gauss_newton_iterations += joint.iterations;
+  }
+  if (params_.max_point_information_share < 1.0)
+  {
+    // At the motion before the joint refinement, whose normal equations are at hand (it moves
+    // the motion by far less than the share changes with).
+    int point = -1;
+    result.largest_point_share = largestPointShare(point_blocks_, ne.jtj, &point);
+    if (result.largest_point_share > params_.max_point_information_share)
+    {
+      std::ostringstream reason;
+      reason << "the motion rests on one point: it gives " << 100.0 * result.largest_point_share
+             << " % of the information along one direction (estimator/max_point_information_share "
+             << params_.max_point_information_share << "), so no other point can confirm it";
+      if (point >= 0)
+        reason << " (the point " << data[point].point_ref.z() << " m ahead at (" << data[point].left.x() << ", "
+               << data[point].left.y() << ") px, of " << inliers.size() << " inliers)";
+      reason << ": a moving object hiding the static scene?";
+      result.inliers = inliers;
+      result.dominant_point = point;
+      return fail(EstimateStatus::Unverifiable, reason.str());
+    }
   }
   const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
   const double variance = std::max(squared_error / dof, floor2);

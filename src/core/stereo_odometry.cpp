@@ -34,8 +34,6 @@ Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& motion, double s)
   return scaled;
 }
 
-/// @p t with its rotation snapped back onto SO(3): products of many rotations drift off it, and
-/// Isometry3d::inverse() (a transpose) would amplify the drift frame after frame.
 TrackingStatus trackingStatusOf(EstimateStatus status)
 {
   switch (status)
@@ -48,6 +46,8 @@ TrackingStatus trackingStatusOf(EstimateStatus status)
       return TrackingStatus::RansacFailed;
     case EstimateStatus::NotConverged:
       return TrackingStatus::NotConverged;
+    case EstimateStatus::Unverifiable:
+      return TrackingStatus::UnverifiableMotion;
     case EstimateStatus::InvalidInput:
       break;
   }
@@ -74,6 +74,8 @@ const char* toString(TrackingStatus status)
       return "ransac_failed";
     case TrackingStatus::NotConverged:
       return "not_converged";
+    case TrackingStatus::UnverifiableMotion:
+      return "unverifiable_motion";
   }
   return "unknown";
 }
@@ -397,6 +399,26 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   const MotionEstimate estimate =
       estimator_->estimate(camera_, correspondences_, prior, disparity_offset_information_);
   result.counts.inliers = static_cast<int>(estimate.inliers.size());
+  if (estimate.status == EstimateStatus::Unverifiable && prediction_ != PredictionSource::None)
+  {
+    // The far points that remain still measure the rotation; the translation is the prediction's.
+    std::vector<int> candidates;
+    for (int i : estimate.inliers)
+    {
+      if (i != estimate.dominant_point)
+        candidates.push_back(i);
+    }
+    const MotionEstimate rotation = estimator_->estimateRotation(camera_, correspondences_, candidates, prior);
+    result.counts.inliers = static_cast<int>(rotation.inliers.size());
+    if (rotation.status == EstimateStatus::Ok)
+      fail(result, TrackingStatus::UnverifiableMotion,
+           estimate.reason + "; the rotation is measured from the other points, the translation predicted", &rotation);
+    else
+      fail(result, TrackingStatus::UnverifiableMotion, estimate.reason + "; " + rotation.reason);
+    result.times.estimate_ms = millisecondsSince(estimating);
+    result.times.total_ms = millisecondsSince(start);
+    return result;
+  }
   if (estimate.status != EstimateStatus::Ok)
   {
     fail(result, trackingStatusOf(estimate.status), estimate.reason);
@@ -579,15 +601,32 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
   }
 }
 
-void StereoOdometry::fail(FrameResult& result, TrackingStatus status, const std::string& reason)
+void StereoOdometry::fail(FrameResult& result, TrackingStatus status, const std::string& reason,
+                          const MotionEstimate* rotation_only)
 {
   result.status = status;
   result.reason = reason;
-  const Eigen::Isometry3d motion = has_last_frame_ ? predicted_motion_ : Eigen::Isometry3d::Identity();
-  const Covariance6d lost = Covariance6d::Identity() * params_.odometry.failure_variance;
+  Eigen::Isometry3d motion = has_last_frame_ ? predicted_motion_ : Eigen::Isometry3d::Identity();
+  Covariance6d lost = Covariance6d::Identity() * params_.odometry.failure_variance;
+  if (rotation_only != nullptr)
+  {
+    // Its rotation measured, its translation the prediction's (from the reference): the
+    // translation keeps the failure variance, the rotation takes its own.
+    const Eigen::Isometry3d pose =
+        orthonormalized(reference_->pose * orthonormalized(rotation_only->cur_from_ref).inverse());
+    motion = orthonormalized(pose_.inverse() * pose);
+    lost.bottomRightCorner<3, 3>() = rotation_only->covariance.bottomRightCorner<3, 3>();
+  }
   result.motion_covariance = lost;
   result.pose_covariance = pose_covariance_ + lost;
+  const double dt = result.stamp - last_stamp_;
   finish(result, orthonormalized(pose_ * motion), motion);
+  if (rotation_only != nullptr && dt > 0.0)
+  {
+    // The next prediction turns at the measured rate; its translation is the old velocity's.
+    last_motion_ = motion;
+    last_motion_dt_ = dt;
+  }
   if (static_cast<int>(current_->stereo.size()) >= params_.odometry.min_reference_stereo_matches)
   {
     makeReference(result);

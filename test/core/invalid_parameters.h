@@ -63,6 +63,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "estimator/huber_threshold_px", { "0" } },
     { "estimator/covariance_scale", { "0" } },
     { "estimator/covariance_residual_exponent", { "-1", "11" } },
+    { "estimator/max_point_information_share", { "0", "1.5" } },
     { "estimator/residual_std_floor_px", { "0" } },
     { "estimator/reference_noise_ratio", { "-1" } },
     { "estimator/joint_refinement", {} },

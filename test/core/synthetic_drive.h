@@ -41,17 +41,32 @@ struct SyntheticDrive
   /// Another size cut from the middle of the same camera, and another trajectory (e.g. a scenario
   /// of msd_vo/sim/scenarios.h: the test then links msd_vo_sim).
   SyntheticDrive(int frames, int width, int height, const TrajectoryMaker& make)
+    : SyntheticDrive(cropped(frames, width, height), make, 0, frames)
   {
-    options.cropImages(width, height);
-    options.frames = frames;
-    options.trajectory.stop_frames = 0;
+  }
+
+  /// The drive of @p drive_options (e.g. the defaults of make_synthetic_sequence) with only its
+  /// frames [first_rendered, last_rendered) rendered (the others stay empty images).
+  SyntheticDrive(const SyntheticSequenceOptions& drive_options, const TrajectoryMaker& make, int first_rendered,
+                 int last_rendered)
+    : options(drive_options)
+  {
     trajectory = make(options);
     ground_truth = trajectory.groundTruth();
     world = std::make_unique<SyntheticWorld>(makeSyntheticWorld(options, trajectory));
     left.resize(options.frames);
     right.resize(options.frames);
-    for (int i = 0; i < options.frames; ++i)
+    for (int i = first_rendered; i < last_rendered; ++i)
       renderSyntheticFrame(*world, options, trajectory, i, left[i], right[i]);
+  }
+
+  static SyntheticSequenceOptions cropped(int frames, int width, int height)
+  {
+    SyntheticSequenceOptions options;
+    options.cropImages(width, height);
+    options.frames = frames;
+    options.trajectory.stop_frames = 0;
+    return options;
   }
 
   /// Capture time of frame @p i [s].

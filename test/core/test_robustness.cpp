@@ -541,6 +541,57 @@ TEST(Robustness, MovingCarsAreOutliersToTheMotion)
   EXPECT_LT(worst_rotation, 0.3);
 }
 
+// A box truck crossing just in front (`make_synthetic_sequence --scenario truck`, frames 85-129 of
+// its 1241 x 376 px drive) hides the town but for a few far points at the image side, and a point
+// on the truck then carries the whole translation: the frame is unverifiable_motion
+// (estimator/max_point_information_share), its rotation is measured from the far points and its
+// translation predicted. Without the check, the estimate follows the truck (217 mm off).
+TEST(Robustness, ATruckFillingTheViewGivesUnverifiableFramesNotAJump)
+{
+  constexpr int kFirst = 85;
+  constexpr int kLast = 130;
+  const SyntheticDrive d(SyntheticSequenceOptions(),
+                         [](const SyntheticSequenceOptions& o) { return makeScenarioTrajectory("truck", o); }, kFirst,
+                         kLast);
+  ASSERT_EQ(d.trajectory.traffic.size(), 1U);
+  const auto worstFrame = [&](const StereoOdometryParams& params, int* unverifiable) {
+    StereoOdometry odometry(d.options.camera, params);
+    std::vector<FrameResult> results;
+    d.feed(odometry, kFirst, kLast, &results);
+    EXPECT_EQ(results[0].status, TrackingStatus::FirstFrame);
+    double worst = 0.0;
+    *unverifiable = 0;
+    for (std::size_t k = 1; k < results.size(); ++k)
+    {
+      const std::size_t i = kFirst + k;
+      EXPECT_TRUE(isSane(results[k])) << "frame " << i;
+      const Eigen::Isometry3d truth = d.ground_truth[i - 1].inverse() * d.ground_truth[i];
+      worst = std::max(worst, translationDistance(results[k].motion, truth));
+      if (results[k].status == TrackingStatus::UnverifiableMotion)
+      {
+        ++*unverifiable;
+        EXPECT_NE(results[k].reason.find("the rotation is measured from the other points"), std::string::npos)
+            << results[k].reason;
+        EXPECT_EQ(results[k].motion_covariance(0, 0), params.odometry.failure_variance);
+        EXPECT_LT(results[k].motion_covariance(5, 5), 1e-4) << "the rotation is measured";
+      }
+    }
+    return worst;
+  };
+  int unverifiable = 0;
+  const double checked = worstFrame(StereoOdometryParams(), &unverifiable);
+  StereoOdometryParams unchecked_params;
+  unchecked_params.estimator.max_point_information_share = 1.0;
+  int unverifiable_unchecked = 0;
+  const double unchecked = worstFrame(unchecked_params, &unverifiable_unchecked);
+  std::cout << "[          ] worst frame " << checked * 1000.0 << " mm with " << unverifiable
+            << " unverifiable frames, " << unchecked * 1000.0 << " mm without the check\n";
+  EXPECT_GE(unverifiable, 1);
+  EXPECT_EQ(unverifiable_unchecked, 0);
+  EXPECT_GT(unchecked, 0.15) << "the truck no longer misleads the estimate: the test shows nothing";
+  EXPECT_LT(checked, 0.06);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Parameters: every one has a range check whose message names it
 

@@ -676,6 +676,124 @@ TEST(StereoMotionEstimator, CovarianceGrowsWithTheResidualByItsExponent)
   }
 }
 
+/**
+ * What a truck filling the view leaves (the truck scenario): a dozen far points (26-28 m) in a
+ * strip at the image side and one near point (5 m) on the truck, which moved 0.2 m sideways with
+ * it. The far points alone cannot tell a sideways translation from a yaw, so the near point
+ * decides the translation, and no other point can check it.
+ */
+struct HiddenScene
+{
+  std::vector<StereoCorrespondence> data;
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  int moving_point = -1;
+};
+
+HiddenScene makeHiddenScene(const StereoCamera& camera)
+{
+  HiddenScene scene;
+  scene.truth.linear() = Eigen::AngleAxisd(0.3 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  scene.truth.translation() = Eigen::Vector3d(0.02, 0.0, -0.6);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u_dist(40.0, 120.0);
+  std::uniform_real_distribution<double> v_dist(30.0, 220.0);
+  std::uniform_real_distribution<double> depth_dist(26.0, 28.0);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const auto observe = [&](const Eigen::Vector3d& point, const Eigen::Vector3d& cur) {
+    StereoCorrespondence c;
+    c.point_ref = point;
+    c.left = camera.projectLeft(cur) + Eigen::Vector2d(noise(rng), noise(rng));
+    c.right = camera.projectRight(cur) + Eigen::Vector2d(noise(rng), noise(rng));
+    scene.data.push_back(c);
+  };
+  for (int i = 0; i < 12; ++i)
+  {
+    const double z = depth_dist(rng);
+    const Eigen::Vector3d point((u_dist(rng) - camera.cx) * z / camera.fx, (v_dist(rng) - camera.cy) * z / camera.fy,
+                                z);
+    observe(point, scene.truth * point);
+  }
+  const double z = 5.0;
+  const Eigen::Vector3d near((750.0 - camera.cx) * z / camera.fx, (286.0 - camera.cy) * z / camera.fy, z);
+  scene.moving_point = static_cast<int>(scene.data.size());
+  observe(near, scene.truth * near + Eigen::Vector3d(0.2, 0.0, 0.0));
+  return scene;
+}
+
+TEST(StereoMotionEstimator, AMotionThatRestsOnOnePointIsUnverifiable)
+{
+  const StereoCamera camera = kittiCamera();
+  const HiddenScene scene = makeHiddenScene(camera);
+
+  EstimatorParams unchecked;
+  unchecked.max_point_information_share = 1.0;
+  const MotionEstimate accepted =
+      StereoMotionEstimator(unchecked).estimate(camera, scene.data, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(accepted.status, EstimateStatus::Ok) << accepted.reason;
+  EXPECT_EQ(accepted.inliers.size(), scene.data.size()) << "the moving point fits: nothing can reject it";
+  EXPECT_GT(translationError(accepted.cur_from_ref, scene.truth), 0.1) << "it carries the translation";
+
+  const MotionEstimate estimate = StereoMotionEstimator().estimate(camera, scene.data, Eigen::Isometry3d::Identity());
+  EXPECT_EQ(estimate.status, EstimateStatus::Unverifiable);
+  EXPECT_EQ(estimate.dominant_point, scene.moving_point);
+  EXPECT_GT(estimate.largest_point_share, 0.99);
+  EXPECT_LE(estimate.largest_point_share, 1.0);
+  EXPECT_NE(estimate.reason.find("the motion rests on one point"), std::string::npos) << estimate.reason;
+  EXPECT_EQ(estimate.inliers.size(), scene.data.size());
+  expectFiniteOutput(estimate);
+}
+
+TEST(StereoMotionEstimator, TheFarPointsStillMeasureTheRotation)
+{
+  const StereoCamera camera = kittiCamera();
+  const HiddenScene scene = makeHiddenScene(camera);
+  const StereoMotionEstimator estimator;
+  std::vector<int> candidates;
+  for (int i = 0; i < static_cast<int>(scene.data.size()); ++i)
+  {
+    if (i != scene.moving_point)
+      candidates.push_back(i);  // as the odometry passes them: the full estimate's inliers but the dominant one
+  }
+
+  // The rotation started 1 degree off, the translation held at the true one, then at a prediction
+  // 3 cm off (the points 20 m to the side then look turned by 0.05 degrees). The strip of points
+  // holds the rotation about its own bearing by its 190 px height only: 0.01 degrees (1 sigma).
+  Eigen::Isometry3d start = scene.truth;
+  start.linear() = Eigen::AngleAxisd(1.0 * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix() * start.linear();
+  EXPECT_LT(rotationError(estimator.estimateRotation(camera, scene.data, candidates, start).cur_from_ref, scene.truth),
+            0.04 * kDeg);
+  start.translation() += Eigen::Vector3d(0.0, 0.0, 0.03);
+  const MotionEstimate rotation = estimator.estimateRotation(camera, scene.data, candidates, start);
+  ASSERT_EQ(rotation.status, EstimateStatus::Ok) << rotation.reason;
+  EXPECT_EQ(rotation.cur_from_ref.translation(), start.translation()) << "held";
+  EXPECT_LT(rotationError(rotation.cur_from_ref, scene.truth), 0.1 * kDeg);
+  EXPECT_EQ(rotation.inliers, candidates);
+  EXPECT_EQ(rotation.covariance(0, 0), MotionEstimate::kUnknownVariance);
+  EXPECT_EQ(rotation.covariance(0, 5), 0.0);
+  const Eigen::Matrix3d rotation_covariance = rotation.covariance.bottomRightCorner<3, 3>();
+  EXPECT_EQ(rotation_covariance.llt().info(), Eigen::Success);
+  EXPECT_LT(rotation.covariance(4, 4), std::pow(0.05 * kDeg, 2)) << "the yaw is measured";
+
+  // Too few candidates: no rotation either.
+  const MotionEstimate none =
+      estimator.estimateRotation(camera, scene.data, std::vector<int>(candidates.begin(), candidates.begin() + 5), start);
+  EXPECT_EQ(none.status, EstimateStatus::RansacFailed);
+  EXPECT_EQ(none.cur_from_ref.matrix(), start.matrix());
+}
+
+TEST(StereoMotionEstimator, SpreadPointsShareTheInformation)
+{
+  const StereoCamera camera = kittiCamera();
+  std::mt19937 rng(5);
+  const Eigen::Isometry3d truth = randomMotion(rng, 1.0, 2.0 * kDeg);
+  const Scene scene = makeScene(rng, camera, truth, 100, 0.2, 0.1);
+  const MotionEstimate estimate = StereoMotionEstimator().estimate(camera, scene.data, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(estimate.status, EstimateStatus::Ok) << estimate.reason;
+  EXPECT_GT(estimate.largest_point_share, 0.0);
+  EXPECT_LT(estimate.largest_point_share, 0.5);
+  EXPECT_EQ(estimate.dominant_point, -1);
+}
+
 TEST(StereoMotionEstimator, DegenerateInputGivesAStatusAndNoNaN)
 {
   const StereoCamera camera = kittiCamera();

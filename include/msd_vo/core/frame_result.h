@@ -22,6 +22,7 @@ enum class TrackingStatus
   TooFewMatches,     ///< too few circular matches to estimate a motion
   RansacFailed,      ///< no motion hypothesis explained enough matches
   NotConverged,      ///< the final Gauss-Newton did not converge
+  UnverifiableMotion,  ///< one point carries the motion along some direction (estimator/max_point_information_share)
 };
 
 /// @brief Lower-case name of a status, e.g. "too_few_matches" (used in logs, CSV and ROS messages).

@@ -68,6 +68,14 @@ struct EstimatorParams
   /// covarianceCalibration(). 3 was fitted on the first half of the synthetic street (a constant
   /// factor of 20 left its NEES at 1.1, 3 gives 7.2 frame-to-frame); the KITTI frames then read 5.0.
   double covariance_residual_exponent = 3.0;
+  /// A motion that owes more than this share of its information along some direction to a single
+  /// inlier fails as Unverifiable, in (0, 1] (1: no check): no other point can confirm that one,
+  /// and a point on a moving object would then move the estimate unnoticed (a truck hiding all of
+  /// the static scene but a few far points). The share is the largest eigenvalue of H^-1 H_i,
+  /// H the motion's normal matrix, H_i the inlier's part of it. On the KITTI clips it stays below
+  /// 0.4, on the synthetic drives and EuRoC below 0.91; the frames of the synthetic truck that
+  /// rested on a point of it read above 0.999.
+  double max_point_information_share = 0.99;
   double residual_std_floor_px = 0.05;  ///< lower bound on the residual standard deviation used for the
                                         ///< covariance, keeps it positive definite on noise-free data [px], > 0
   unsigned int seed = 42;               ///< RANSAC random seed (std::mt19937), applied at every estimate()
@@ -98,7 +106,8 @@ enum class EstimateStatus
   InvalidInput,           ///< camera, parameters or prior not valid (see reason)
   TooFewCorrespondences,  ///< fewer than max(3, min_inliers) finite correspondences
   RansacFailed,           ///< no sample reached min_inliers (or all samples degenerate)
-  NotConverged            ///< final Gauss-Newton did not converge, or its normal equations are singular
+  NotConverged,           ///< final Gauss-Newton did not converge, or its normal equations are singular
+  Unverifiable            ///< one inlier carries the motion along some direction (max_point_information_share)
 };
 
 /// @brief Short name of a status ("ok", "invalid_input", ...), for messages and logs.
@@ -126,6 +135,11 @@ struct MotionEstimate
   double disparity_offset_px = 0.0;
   /// Information of disparity_offset_px from this frame's data alone [1/px^2]; 0 when not estimated.
   double disparity_offset_information = 0.0;
+  /// The largest share of the motion's information along any direction that one inlier gives
+  /// (see EstimatorParams::max_point_information_share) [0, 1]; 0 when not reached.
+  double largest_point_share = 0.0;
+  /// That inlier (an index into the input) when the status is Unverifiable, otherwise -1.
+  int dominant_point = -1;
 
   /// Variance reported on every axis when the estimate failed [m^2 or rad^2].
   static constexpr double kUnknownVariance = 1e6;
@@ -221,11 +235,22 @@ public:
                        Eigen::Matrix<double, 4, 6>* jacobian);
 
   /**
-   * @brief Unweighted Gauss-Newton on a subset, as used for RANSAC samples and the refinement.
-   * @param indices into data; out-of-range indices are ignored, points behind the camera are skipped
-   * @param initial starting motion
-   * @return converged is false also when fewer than 3 points are usable or the normal equations are singular
+   * @brief The rotation alone, the translation held at @p start's: for a frame whose full motion
+   *        cannot be verified (status Unverifiable), the far points still measure the rotation.
+   *
+   * Gauss-Newton on the rotation over @p candidates, then the candidates within
+   * inlier_threshold_px are selected again, for at most refinement_rounds rounds (weighted as the
+   * refinement, without the joint refinement).
+   * @param candidates indices into data, e.g. an Unverifiable estimate's inliers without its dominant
+   *        point (no robust loss: a gross outlier among them would pull the first solve)
+   * @param start the rotation to start from and the translation to keep (e.g. the prediction's)
+   * @return Ok with cur_from_ref = (the rotation, start's translation), the rotation's covariance
+   *         (kUnknownVariance on the translation, no coupling) and the inliers; RansacFailed when
+   *         fewer than min_inliers remain, NotConverged when the solve does not converge
    */
+  MotionEstimate estimateRotation(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
+                                  const std::vector<int>& candidates, const Eigen::Isometry3d& start) const;
+
   /**
    * @brief Jacobian of StereoCamera::triangulate(u_left, v, u_left - u_right) at a triangulated point.
    * @param camera stereo calibration
@@ -234,6 +259,12 @@ public:
    */
   static Eigen::Matrix3d triangulationJacobian(const StereoCamera& camera, const Eigen::Vector3d& point);
 
+  /**
+   * @brief Unweighted Gauss-Newton on a subset, as used for RANSAC samples and the refinement.
+   * @param indices into data; out-of-range indices are ignored, points behind the camera are skipped
+   * @param initial starting motion
+   * @return converged is false also when fewer than 3 points are usable or the normal equations are singular
+   */
   SubsetSolution solveSubset(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
                              const std::vector<int>& indices, const Eigen::Isometry3d& initial) const;
 
@@ -248,10 +279,18 @@ private:
     int used = 0;
   };
 
+  /// Each used point's (weighted) part of J^T W J and its index into the data.
+  struct PointBlocks
+  {
+    std::vector<Eigen::Matrix<double, 6, 6>, Eigen::aligned_allocator<Eigen::Matrix<double, 6, 6>>> information;
+    std::vector<int> index;
+  };
+
   /// weighted: apply the refinement's weights (robust_final, reference_noise_ratio); RANSAC samples use none.
+  /// blocks: when given, filled with every used point's part.
   NormalEquations accumulate(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                             const int* indices, int count, const Eigen::Isometry3d& cur_from_ref,
-                             bool weighted) const;
+                             const int* indices, int count, const Eigen::Isometry3d& cur_from_ref, bool weighted,
+                             PointBlocks* blocks = nullptr) const;
   bool gaussNewton(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data, const int* indices,
                    int count, bool weighted, Eigen::Isometry3d* cur_from_ref, int* iterations) const;
   /// Counts the valid points whose residual norm is below the threshold; sums their squared errors if asked.
@@ -259,6 +298,10 @@ private:
   void selectInliers(const StereoCamera& camera, const Eigen::Isometry3d& cur_from_ref,
                      std::vector<int>* inliers) const;
   bool degenerateSample(const std::vector<StereoCorrespondence>& data, const int* sample) const;
+  /// The largest share of the motion's information along any direction that one point gives:
+  /// max over i of the largest eigenvalue of H^-1 H_i, H = @p total (the sum of the blocks' H_i).
+  /// 1 when H is singular; *point: that point's index into the data (-1 when none).
+  static double largestPointShare(const PointBlocks& blocks, const Eigen::Matrix<double, 6, 6>& total, int* point);
   using Matrix7d = Eigen::Matrix<double, 7, 7>;
   using Vector7d = Eigen::Matrix<double, 7, 1>;
   struct JointSolution
@@ -279,6 +322,7 @@ private:
   EstimatorParams params_;
   std::mt19937 rng_;
   std::vector<int> valid_;  ///< indices of the finite correspondences of the current call
+  PointBlocks point_blocks_;  ///< the final solve's, for largestPointShare()
   /// valid_ as columns X, Y, Z [m] (reference frame), cx - u_left, cy - v_left, cx - u_right, cy - v_right [px]
   Eigen::Matrix<double, Eigen::Dynamic, 7> columns_;
   std::vector<Eigen::Vector3d> joint_points_;  ///< points being refined by refineJointly()

@@ -178,7 +178,10 @@ private:
   void buildCorrespondences(const std::vector<QuadMatch>& quads);
   /// Sets brightness_ratio_ from the patches of @p quads (see FrameResult::exposure_change).
   void measureBrightness(const std::vector<QuadMatch>& quads);
-  void fail(FrameResult& result, TrackingStatus status, const std::string& reason);
+  /// A frame without a verified motion: it moves by the prediction (or, with @p rotation_only, by
+  /// that rotation and the prediction's translation) with the failure variance.
+  void fail(FrameResult& result, TrackingStatus status, const std::string& reason,
+            const MotionEstimate* rotation_only = nullptr);
   void finish(FrameResult& result, const Eigen::Isometry3d& pose, const Eigen::Isometry3d& motion);
   void makeReference(FrameResult& result);
   /// Continues the feature tracks of the inliers into the current frame (track ids and ages, their
