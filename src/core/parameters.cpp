@@ -72,7 +72,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
   v.visit("estimator/covariance_residual_exponent", e.covariance_residual_exponent,
           "the factor grows as (residual / 0.2 px) to this power (0 = constant)");
   v.visit("estimator/max_point_information_share", e.max_point_information_share,
-          "a motion that owes more than this share of its information along some direction to one point fails (1: no check)");
+          "a motion that owes more than this share of its information along some direction to one point fails "
+          "(1: no check)");
   v.visit("estimator/residual_std_floor_px", e.residual_std_floor_px,
           "lower bound of the residual standard deviation in the covariance [px]");
   v.visit("estimator/reference_noise_ratio", e.reference_noise_ratio,

@@ -351,6 +351,14 @@ void StereoOdometryRos::stereoCallback(const sensor_msgs::ImageConstPtr& left,
     clearPath();
     has_last_output_ = false;
   }
+  else if (result.status == TrackingStatus::UnverifiableMotion)
+  {
+    // The reason says whether the rotation was measured (and the translation predicted).
+    ROS_WARN_THROTTLE_NAMED(kThrottle, name_,
+                            "motion not verifiable at %.3f s (%s); published with a large covariance on what "
+                            "was not measured",
+                            stamp.toSec(), result.reason.c_str());
+  }
   else if (!result.ok() && result.status != TrackingStatus::FirstFrame)
   {
     ROS_WARN_THROTTLE_NAMED(kThrottle, name_,

@@ -183,8 +183,8 @@ std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const
   return traffic;
 }
 
-std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
-                                          const CrossingTruckParams& params)
+std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory,
+                                          const SyntheticSequenceOptions& options, const CrossingTruckParams& params)
 {
   checkTrajectory(trajectory, "makeCrossingTruck");
   const std::vector<StreetSegment>& streets = trajectory.streets;

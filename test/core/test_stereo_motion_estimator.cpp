@@ -775,8 +775,8 @@ TEST(StereoMotionEstimator, TheFarPointsStillMeasureTheRotation)
   EXPECT_LT(rotation.covariance(4, 4), std::pow(0.05 * kDeg, 2)) << "the yaw is measured";
 
   // Too few candidates: no rotation either.
-  const MotionEstimate none =
-      estimator.estimateRotation(camera, scene.data, std::vector<int>(candidates.begin(), candidates.begin() + 5), start);
+  const std::vector<int> five(candidates.begin(), candidates.begin() + 5);
+  const MotionEstimate none = estimator.estimateRotation(camera, scene.data, five, start);
   EXPECT_EQ(none.status, EstimateStatus::RansacFailed);
   EXPECT_EQ(none.cur_from_ref.matrix(), start.matrix());
 }

@@ -42,7 +42,7 @@ std::vector<TrafficCar> makeTraffic(const SyntheticTrajectory& trajectory, const
 struct CrossingTruckParams
 {
   double speed = 10.0;         ///< [m/s]
-  double lead_time = 1.4;      ///< its middle crosses the drive's lane this long before the drive reaches the corner [s]
+  double lead_time = 1.4;      ///< its middle crosses the drive's lane this long before the drive gets there [s]
   double min_clearance = 1.5;  ///< it must keep this far from both cameras at every moment [m]
 };
 
@@ -57,7 +57,8 @@ struct CrossingTruckParams
  * @throws std::invalid_argument when the trajectory has no streets or no frames
  * @throws std::runtime_error when no corner of the drive leaves the truck enough clearance
  */
-std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory, const SyntheticSequenceOptions& options,
+std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory,
+                                          const SyntheticSequenceOptions& options,
                                           const CrossingTruckParams& params = CrossingTruckParams());
 
 }  // namespace msd_vo
