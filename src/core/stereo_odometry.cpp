@@ -399,6 +399,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   const MotionEstimate estimate =
       estimator_->estimate(camera_, correspondences_, prior, disparity_offset_information_);
   result.counts.inliers = static_cast<int>(estimate.inliers.size());
+  result.point_share = estimate.largest_point_share;
   if (estimate.status == EstimateStatus::Unverifiable && prediction_ != PredictionSource::None)
   {
     // The far points that remain still measure the rotation; the translation is the prediction's.

@@ -567,9 +567,14 @@ TEST(Robustness, ATruckFillingTheViewGivesUnverifiableFramesNotAJump)
       EXPECT_TRUE(isSane(results[k])) << "frame " << i;
       const Eigen::Isometry3d truth = d.ground_truth[i - 1].inverse() * d.ground_truth[i];
       worst = std::max(worst, translationDistance(results[k].motion, truth));
+      if (results[k].ok())
+      {
+        EXPECT_LE(results[k].point_share, params.estimator.max_point_information_share) << "frame " << i;
+      }
       if (results[k].status == TrackingStatus::UnverifiableMotion)
       {
         ++*unverifiable;
+        EXPECT_GT(results[k].point_share, params.estimator.max_point_information_share) << "frame " << i;
         EXPECT_NE(results[k].reason.find("the rotation is measured from the other points"), std::string::npos)
             << results[k].reason;
         EXPECT_EQ(results[k].motion_covariance(0, 0), params.odometry.failure_variance);

@@ -155,6 +155,7 @@ TEST_F(KittiOdometryProgram, GoodRunWritesPosesAndStats)
   const std::vector<std::string> csv = lines(readText(stats));
   ASSERT_EQ(csv.size(), static_cast<std::size_t>(kFrames + 1));
   EXPECT_EQ(csv[0].rfind("frame,stamp,status,", 0), 0u) << csv[0];
+  EXPECT_NE(csv[0].find(",exposure_change,point_share"), std::string::npos) << csv[0];
   const auto columns = std::count(csv[0].begin(), csv[0].end(), ',');
   EXPECT_EQ(csv[1].rfind("0,0,first_frame,", 0), 0u) << csv[1];
   int ok = 0;

@@ -100,6 +100,10 @@ struct FrameResult
   /// measured it. Refinements across a change of refinement/gain_change_threshold or more use
   /// normalised cross-correlation.
   double exposure_change = 1.0;
+  /// The largest share of the motion's information along one direction that one inlier gave
+  /// (estimator/max_point_information_share; above it the frame is UnverifiableMotion) [0, 1];
+  /// 0 when no motion was estimated or the check is off.
+  double point_share = 0.0;
   /// The motion prediction this frame used (search window, RANSAC start, motion when lost).
   PredictionSource prediction = PredictionSource::None;
   /// The predicted motion (previous <- current camera) of that prediction.
