@@ -944,7 +944,6 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
         reason << " (the point " << data[point].point_ref.z() << " m ahead at (" << data[point].left.x() << ", "
                << data[point].left.y() << ") px, of " << inliers.size() << " inliers)";
       reason << ": a moving object hiding the static scene?";
-      result.inliers = inliers;
       result.dominant_point = point;
       return fail(EstimateStatus::Unverifiable, reason.str());
     }

@@ -196,8 +196,8 @@ std::vector<TrafficCar> makeCrossingTruck(const SyntheticTrajectory& trajectory,
     const std::optional<double> arrival = arrivalAt(trajectory, route[k]);
     if (!arrival)
       break;
-    // Along the street the drive turns into, in the lane nearer the drive first (it fills more
-    // of the view), its middle across the drive's lane params.lead_time before the drive gets there.
+    // Along the street the drive turns into, first against the drive's direction, then with it,
+    // its middle across the drive's lane params.lead_time before the drive gets there.
     for (const bool with_the_drive : { false, true })
     {
       TrafficCar truck;

@@ -51,9 +51,9 @@ struct CrossingTruckParams
  *        in front of it, so that for about a second it fills most of the view: the case of a
  *        moving object that outnumbers the static scene's features.
  *
- * It drives along the street the drive turns into, in the lane nearer the drive if it keeps
- * params.min_clearance from both cameras there (checked at ten times the frame rate), else in
- * the other lane, else at the next corner. Deterministic for a given trajectory and options.
+ * It drives along the street the drive turns into, against the drive's direction if it keeps
+ * params.min_clearance from both cameras so (checked at ten times the frame rate), else with it,
+ * else at the next corner. Deterministic for a given trajectory and options.
  * @throws std::invalid_argument when the trajectory has no streets or no frames
  * @throws std::runtime_error when no corner of the drive leaves the truck enough clearance
  */
