@@ -492,11 +492,8 @@ MotionEstimate StereoMotionEstimator::estimateRotation(const StereoCamera& camer
   const double dof = 4.0 * ne.used - 3.0;
   if (ne.used < params_.min_inliers || llt.info() != Eigen::Success || !(dof > 0.0))
     return fail(EstimateStatus::RansacFailed, "rotation alone: too few inliers after re-selection");
-  const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
-  const double variance = std::max(ne.squared_error / dof, floor2);
   const Eigen::Matrix3d rotation_covariance =
-      covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance *
-      llt.solve(Eigen::Matrix3d::Identity());
+      covarianceFactor(ne.squared_error, dof) * llt.solve(Eigen::Matrix3d::Identity());
   result.covariance.bottomRightCorner<3, 3>() = 0.5 * (rotation_covariance + rotation_covariance.transpose());
   if (!result.covariance.allFinite() || !motion.matrix().allFinite())
     return fail(EstimateStatus::NotConverged, "rotation alone: non-finite rotation or covariance");
@@ -505,6 +502,13 @@ MotionEstimate StereoMotionEstimator::estimateRotation(const StereoCamera& camer
   result.inliers = inliers;
   result.rms_error_px = std::sqrt(ne.raw_squared_error / (4.0 * ne.used));
   return result;
+}
+
+double StereoMotionEstimator::covarianceFactor(double squared_error, double dof) const
+{
+  const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
+  const double variance = std::max(squared_error / dof, floor2);
+  return covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance;
 }
 
 double StereoMotionEstimator::largestPointShare(const PointBlocks& blocks, const Matrix6d& total, int* point)
@@ -948,16 +952,12 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
       return fail(EstimateStatus::Unverifiable, reason.str());
     }
   }
-  const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
-  const double variance = std::max(squared_error / dof, floor2);
   Eigen::LLT<Matrix6d> normal;
   if (!factorise(information, &normal))
   {
     return fail(EstimateStatus::NotConverged, "the normal equations of the final solve are singular");
   }
-  Matrix6d covariance =
-      covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance *
-      normal.solve(Matrix6d::Identity());
+  Matrix6d covariance = covarianceFactor(squared_error, dof) * normal.solve(Matrix6d::Identity());
   covariance = 0.5 * (covariance + covariance.transpose()).eval();
   const Eigen::LLT<Matrix6d> llt(covariance);
   const double rms = std::sqrt(ne.raw_squared_error / (4.0 * ne.used));
