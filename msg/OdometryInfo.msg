@@ -12,6 +12,9 @@ float64 disparity_offset_px  # disparity offset of the rectified pair learnt so 
 float64 exposure_change      # brightness of the left image over the reference keyframe's (median over the matched
                              # patches; 1 when not measured); refinements across a change of
                              # refinement/gain_change_threshold or more use normalised cross-correlation
+float64 point_share          # the largest share of the motion's information along one direction that one inlier
+                             # gave, [0, 1] (0 when no motion was estimated); above
+                             # estimator/max_point_information_share the status is "unverifiable_motion"
 
 # Motion prediction (centre of the temporal search window, start of the estimate, motion when lost)
 string prediction          # "imu" (gyro rotation + constant-velocity translation), "constant_velocity",

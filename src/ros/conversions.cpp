@@ -347,6 +347,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.reference_changed = result.reference_changed;
   info.disparity_offset_px = result.disparity_offset_px;
   info.exposure_change = result.exposure_change;
+  info.point_share = result.point_share;
   info.prediction = toString(result.prediction);
   info.prediction_reason = result.prediction_reason;
   for (int k = 0; k < 3; ++k)

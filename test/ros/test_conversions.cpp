@@ -498,7 +498,7 @@ TEST(Conversions, InfoMessageSaysWhichMotionPredictionAndWhyNotTheImu)
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).prediction, "none");
 }
 
-TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesAndTheExposureChange)
+TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesTheExposureChangeAndThePointShare)
 {
   std_msgs::Header header;
   msd_vo::FrameResult result;
@@ -512,6 +512,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesAndTheExposureChange)
   result.track_age_mean = 3.25;
   result.track_age_median = 3.0;
   result.exposure_change = 1.3;
+  result.point_share = 0.9992;
   const msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
   EXPECT_EQ(info.window_status, "too_large_correction");
   EXPECT_EQ(info.window_reason, "the refinement moved the newest keyframe by 0.7 m");
@@ -522,8 +523,10 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesAndTheExposureChange)
   EXPECT_DOUBLE_EQ(info.track_age_mean, 3.25);
   EXPECT_DOUBLE_EQ(info.track_age_median, 3.0);
   EXPECT_DOUBLE_EQ(info.exposure_change, 1.3);
+  EXPECT_DOUBLE_EQ(info.point_share, 0.9992);
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).window_status, "off");
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).exposure_change, 1.0);
+  EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).point_share, 0.0);
 }
 
 
