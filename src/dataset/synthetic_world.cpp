@@ -1213,6 +1213,12 @@ SurfaceTexture furnitureTexture(SeededRandom& random)
   return texture;
 }
 
+/// The dark underbody of a car or truck.
+SurfaceTexture chassisTexture(SeededRandom& random)
+{
+  return noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
+}
+
 }  // namespace
 
 CarShape CarShape::draw(SeededRandom& random)
@@ -1226,7 +1232,7 @@ CarShape CarShape::draw(SeededRandom& random)
   car.roof = random.uniform(1.35, 1.55);
   car.body = carBodyTexture(random);
   car.glass = glassTexture(random);
-  car.chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
+  car.chassis = chassisTexture(random);
   return car;
 }
 
@@ -1243,7 +1249,7 @@ CarShape CarShape::drawTruck(SeededRandom& random)
   truck.roof = random.uniform(3.6, 4.0);
   truck.body = carBodyTexture(random);
   truck.glass = truckBoxTexture(random);
-  truck.chassis = noiseTexture(random, 28.0, 45.0, 8.0, 0.5, 3);
+  truck.chassis = chassisTexture(random);
   return truck;
 }
 
