@@ -50,6 +50,8 @@ float64 detect_ms        # FAST + grid, both images
 float64 describe_ms      # MSD descriptors, both images
 float64 match_ms         # kd-tree, stereo / temporal / circular matching, bucketing, refinement
 float64 estimate_ms      # triangulation, RANSAC, Gauss-Newton, covariance
+float64 window_ms        # sliding window: track bookkeeping, local bundle adjustment, its covariance (0 with
+                         # window_size 1)
 float64 total_ms         # the whole core pipeline for this frame
 float64 wrapper_ms       # the ROS wrapper's own work: message conversion, tf, publishing
 float64 latency_ms       # ROS time at publishing minus the image stamp (includes transport and queueing)

@@ -64,7 +64,7 @@ void writeStatsHeader(std::ostream& csv)
          "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
          "read_ms,disparity_offset_px,window_ms,window_status,window_keyframes,window_points,window_iterations,"
          "window_rejected_tracks,track_age_mean,track_age_median,prediction,prediction_reason,gyro_bias_x,"
-         "gyro_bias_y,gyro_bias_z,exposure_change,point_share\n";
+         "gyro_bias_y,gyro_bias_z,exposure_change,point_share,reason,window_reason\n";
 }
 
 /// @p text as one CSV field: no commas or quotes (reasons are prose).
@@ -104,7 +104,8 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << std::setprecision(4) << r.track_age_mean << ','
       << r.track_age_median << ',' << toString(r.prediction) << ',' << csvField(r.prediction_reason) << ','
       << std::setprecision(6) << r.gyro_bias.x() << ',' << r.gyro_bias.y() << ',' << r.gyro_bias.z() << ','
-      << std::setprecision(4) << r.exposure_change << ',' << r.point_share << '\n';
+      << std::setprecision(4) << r.exposure_change << ',' << r.point_share << ',' << csvField(r.reason) << ','
+      << csvField(r.window_reason) << '\n';
 }
 
 /// How far the motion prediction (the centre of the search window, the start of the estimate) was

@@ -371,6 +371,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.describe_ms = result.times.describe_ms;
   info.match_ms = result.times.match_ms;
   info.estimate_ms = result.times.estimate_ms;
+  info.window_ms = result.times.window_ms;
   info.total_ms = result.times.total_ms;
   info.wrapper_ms = wrapper_ms;
   info.latency_ms = latency_ms;

@@ -467,11 +467,13 @@ TEST(Output, PointCloudAndInfo)
   result.status = msd_vo::TrackingStatus::TooFewMatches;
   result.reason = "too few";
   result.counts.inliers = 42;
+  result.times.window_ms = 1.75;
   result.times.total_ms = 12.5;
   const msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 1.5, 30.0);
   EXPECT_EQ(info.status, "too_few_matches");
   EXPECT_FALSE(info.ok);
   EXPECT_EQ(info.inliers, 42);
+  EXPECT_DOUBLE_EQ(info.window_ms, 1.75);
   EXPECT_DOUBLE_EQ(info.total_ms, 12.5);
   EXPECT_DOUBLE_EQ(info.wrapper_ms, 1.5);
 }

@@ -173,6 +173,28 @@ TEST_F(KittiOdometryProgram, GoodRunWritesPosesAndStats)
   EXPECT_NE(r.out.find("translational error"), std::string::npos) << r.out;
 }
 
+TEST_F(KittiOdometryProgram, StatsSayWhyAFrameWasNotTracked)
+{
+  // More corners needed than any image has: every frame after the first is lost, and its row
+  // carries the reason (prose, its commas replaced so that the columns stay aligned).
+  const std::string poses = work_ + "/poses.txt";
+  const std::string stats = work_ + "/stats.csv";
+  const ProgramRun r = run(quoted(sequence()) + " --quiet --frames 3 --set odometry/min_corners=1000000 --output " +
+                           quoted(poses) + " --stats " + quoted(stats));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> csv = lines(readText(stats));
+  ASSERT_EQ(csv.size(), 4u);
+  EXPECT_NE(csv[0].find(",point_share,reason,window_reason"), std::string::npos) << csv[0];
+  const auto columns = std::count(csv[0].begin(), csv[0].end(), ',');
+  for (std::size_t i = 2; i < csv.size(); ++i)
+  {
+    EXPECT_EQ(std::count(csv[i].begin(), csv[i].end(), ','), columns) << csv[i];
+    EXPECT_NE(csv[i].find(",too_few_corners,"), std::string::npos) << csv[i];
+    const std::string tail = csv[i].substr(csv[i].rfind(',', csv[i].rfind(',') - 1) + 1);
+    EXPECT_EQ(tail.rfind("too few corners", 0), 0u) << csv[i];
+  }
+}
+
 TEST_F(KittiOdometryProgram, FramesLimitAndOverridesApply)
 {
   const std::string poses = work_ + "/poses.txt";
