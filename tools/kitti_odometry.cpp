@@ -67,10 +67,11 @@ void writeStatsHeader(std::ostream& csv)
          "gyro_bias_y,gyro_bias_z,exposure_change,point_share,reason,window_reason\n";
 }
 
-/// @p text as one CSV field: no commas or quotes (reasons are prose).
+/// @p text as one CSV field: no commas, quotes or line breaks (reasons are prose).
 std::string csvField(std::string text)
 {
   std::replace(text.begin(), text.end(), ',', ';');
+  std::replace(text.begin(), text.end(), '\n', ' ');
   std::replace(text.begin(), text.end(), '"', '\'');
   return text;
 }
