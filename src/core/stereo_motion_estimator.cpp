@@ -506,9 +506,8 @@ MotionEstimate StereoMotionEstimator::estimateRotation(const StereoCamera& camer
 
 double StereoMotionEstimator::covarianceFactor(double squared_error, double dof) const
 {
-  const double floor2 = params_.residual_std_floor_px * params_.residual_std_floor_px;
-  const double variance = std::max(squared_error / dof, floor2);
-  return covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) * variance;
+  return calibratedResidualVariance(squared_error, dof, params_.residual_std_floor_px, params_.covariance_scale,
+                                    params_.covariance_residual_exponent);
 }
 
 double StereoMotionEstimator::largestPointShare(const PointBlocks& blocks, const Matrix6d& total, int* point)

@@ -422,9 +422,9 @@ WindowSolution WindowBundleAdjuster::solve(const StereoCamera& camera, const Win
     if (reduced && motionCovariance(equations, minimum.poses, &relative))
     {
       const double dof = std::max(1.0, residuals - 3.0 * used_points - 6.0 * (keyframes - 1));
-      const double variance = std::max(2.0 * minimum.final_cost / dof, 0.05 * 0.05);
-      relative *= covarianceCalibration(variance, params_.covariance_scale, params_.covariance_residual_exponent) *
-                  variance;
+      // The residual floor of the two-frame estimate's default (estimator/residual_std_floor_px).
+      relative *= calibratedResidualVariance(2.0 * minimum.final_cost, dof, 0.05, params_.covariance_scale,
+                                             params_.covariance_residual_exponent);
       const Eigen::LLT<Matrix6d> llt(relative);
       if (relative.allFinite() && llt.info() == Eigen::Success)
       {

@@ -1,6 +1,7 @@
 #ifndef MSD_VO_CORE_COVARIANCE_CALIBRATION_H
 #define MSD_VO_CORE_COVARIANCE_CALIBRATION_H
 
+#include <algorithm>
 #include <cmath>
 
 namespace msd_vo
@@ -25,6 +26,18 @@ inline double covarianceCalibration(double residual_variance_px2, double scale, 
 {
   return scale *
          std::pow(residual_variance_px2 / (kCalibrationResidualPx * kCalibrationResidualPx), 0.5 * exponent);
+}
+
+/**
+ * @brief The factor of the inverse normal matrix in a calibrated covariance: c * s^2, with
+ *        s^2 = max(@p squared_error / @p dof, @p floor_px^2) and c = covarianceCalibration(s^2, ...).
+ * @param squared_error sum of the squared residuals [px^2]; @param dof residuals minus unknowns, > 0
+ */
+inline double calibratedResidualVariance(double squared_error, double dof, double floor_px, double scale,
+                                         double exponent)
+{
+  const double variance = std::max(squared_error / dof, floor_px * floor_px);
+  return covarianceCalibration(variance, scale, exponent) * variance;
 }
 
 }  // namespace msd_vo

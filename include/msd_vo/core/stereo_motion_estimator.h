@@ -302,8 +302,7 @@ private:
   /// max over i of the largest eigenvalue of H^-1 H_i, H = @p total (the sum of the blocks' H_i).
   /// 1 when H is singular; *point: that point's index into the data (-1 when none).
   static double largestPointShare(const PointBlocks& blocks, const Eigen::Matrix<double, 6, 6>& total, int* point);
-  /// c * s^2 of the class comment, the factor of the inverse normal matrix in the covariance:
-  /// s^2 = max(@p squared_error / @p dof, residual_std_floor_px^2), c its covarianceCalibration().
+  /// c * s^2 of the class comment (calibratedResidualVariance() with this estimator's floor and calibration).
   double covarianceFactor(double squared_error, double dof) const;
   using Matrix7d = Eigen::Matrix<double, 7, 7>;
   using Vector7d = Eigen::Matrix<double, 7, 1>;
