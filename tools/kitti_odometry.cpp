@@ -110,6 +110,16 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << csvField(r.window_reason) << '\n';
 }
 
+/// The poses of the frames used (indices into the sequence).
+std::vector<Eigen::Isometry3d> framesOf(const std::vector<Eigen::Isometry3d>& poses, const std::vector<std::size_t>& used)
+{
+  std::vector<Eigen::Isometry3d> selected;
+  selected.reserve(used.size());
+  for (std::size_t i : used)
+    selected.push_back(poses[i]);
+  return selected;
+}
+
 /// How far the motion prediction (the centre of the search window, the start of the estimate) was
 /// from the true motion, per source.
 void printPredictionCheck(const std::vector<Eigen::Isometry3d>& truth, const std::vector<Eigen::Isometry3d>& predicted,
@@ -145,7 +155,8 @@ void printPredictionCheck(const std::vector<Eigen::Isometry3d>& truth, const std
 /// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
 /// against the ground truth moved to the image times when it was time-quantised, and on the two
 /// halves of the sequence.
-void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vector<Eigen::Isometry3d>& motions,
+void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vector<std::size_t>& used,
+                          const std::vector<Eigen::Isometry3d>& motions,
                           const std::vector<msd_vo::Covariance6d>& covariances, const std::vector<bool>& tracked)
 {
   auto line = [](const char* label, const msd_vo::MotionNees& nees) {
@@ -161,9 +172,12 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
   };
   std::cout << std::setprecision(3)
             << "covariance check (frame-to-frame motion error vs ground truth, NEES with 6 dof, ideal 6):\n";
-  line("against poses.txt", msd_vo::computeMotionNees(sequence.groundTruth(), motions, covariances, tracked));
-  const msd_vo::RetimedGroundTruth retimed =
+  line("against poses.txt", msd_vo::computeMotionNees(framesOf(sequence.groundTruth(), used), motions, covariances, tracked));
+  // Re-timed over every frame of the sequence (the quantisation is found from all of them), then
+  // taken at the frames used.
+  msd_vo::RetimedGroundTruth retimed =
       msd_vo::retimeQuantisedGroundTruth(sequence.groundTruth(), sequence.timestamps(), 0.01);
+  retimed.poses = framesOf(retimed.poses, used);
   if (retimed.applied)
   {
     std::cout << "  the ground truth is time-quantised (samples of a 100 Hz clock, phase " << retimed.phase * 1000.0
@@ -172,7 +186,7 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
     line("against the re-timed ground truth", msd_vo::computeMotionNees(retimed.poses, motions, covariances, tracked));
   }
   // The halves, against the better of the two, for fitting a calibration on one and checking it on the other.
-  const std::vector<Eigen::Isometry3d>& truth = retimed.applied ? retimed.poses : sequence.groundTruth();
+  const std::vector<Eigen::Isometry3d> truth = retimed.applied ? retimed.poses : framesOf(sequence.groundTruth(), used);
   const std::size_t half = tracked.size() / 2;
   std::vector<bool> first(tracked.size(), false);
   std::vector<bool> second(tracked.size(), false);
@@ -193,6 +207,7 @@ static int run(int argc, char** argv)
   std::string stats;
   std::vector<std::string> overrides;
   msd_vo::tools::Unsigned<std::size_t> max_frames = 0;
+  msd_vo::tools::Unsigned<std::size_t> frame_step = 1;
   std::string imu_input;
   po::options_description options(
       "Usage: kitti_odometry SEQUENCE_DIR --output POSES [options]\n\n"
@@ -207,6 +222,10 @@ static int run(int argc, char** argv)
       "override one parameter, e.g. --set matcher/ratio=0.8 (repeatable)")(
       "stats", po::value<std::string>(&stats), "write per-frame counts and stage timings to this CSV file")(
       "frames", po::value<msd_vo::tools::Unsigned<std::size_t>>(&max_frames), "process only the first N frames (0: all)")(
+      "frame-step", po::value<msd_vo::tools::Unsigned<std::size_t>>(&frame_step),
+      "use every N-th frame only (frames 0, N, 2N, ...; default 1): a lower frame rate, or the same "
+      "drive N times faster. The pose file, --stats and --frames then count the frames used; the "
+      "ground truth is compared at the same frames")(
       "imu", po::value<std::string>(&imu_input),
       "gyro samples for the motion prediction: an imu.txt (make_synthetic_sequence --help has the format) or a "
       "KITTI raw oxts/ folder; sets imu/enabled=true (before --set). Without it, imu/enabled=true takes "
@@ -269,6 +288,11 @@ static int run(int argc, char** argv)
               << " is required\n(see kitti_odometry --help)\n";
     return 2;
   }
+  if (frame_step.value == 0)
+  {
+    std::cerr << "error: --frame-step must be 1 or more (1: every frame)\n(see kitti_odometry --help)\n";
+    return 2;
+  }
   const bool progress = !vm.count("quiet");
   const bool interactive = progress && isatty(STDERR_FILENO);
   if (params.imu.enabled)
@@ -299,8 +323,14 @@ static int run(int argc, char** argv)
       return 2;
     }
     msd_vo::tools::checkOutputWritable(output);
-    const std::size_t frames =
-        max_frames.value > 0 ? std::min(max_frames.value, sequence.size()) : sequence.size();
+    // The frames used: every frame_step-th of the sequence, the first max_frames of them.
+    std::vector<std::size_t> used;
+    for (std::size_t i = 0; i < sequence.size() && (max_frames.value == 0 || used.size() < max_frames.value);
+         i += frame_step.value)
+      used.push_back(i);
+    const std::size_t frames = used.size();
+    const bool all_frames_used = frame_step.value == 1 ? frames == sequence.size()
+                                                       : frames == (sequence.size() + frame_step.value - 1) / frame_step.value;
     msd_vo::StereoOdometry odometry(sequence.camera(), params);
 
     // The gyro: all samples read first, handed to the odometry as the frames come (those up to
@@ -344,8 +374,9 @@ static int run(int argc, char** argv)
     std::string first_invalid_reason;
     cv::Mat left;
     cv::Mat right;
-    for (std::size_t i = 0; i < frames; ++i)
+    for (std::size_t k = 0; k < frames; ++k)
     {
+      const std::size_t i = used[k];  // the frame's index in the sequence
       if (msd_vo::tools::interruptSignal())
         throw Interrupted{ i };
       const auto read_start = std::chrono::steady_clock::now();
@@ -366,7 +397,7 @@ static int run(int argc, char** argv)
         }
       }
       const msd_vo::FrameResult result = odometry.process(left, right, sequence.timestamp(i));
-      if (params.imu.enabled && i > 0)
+      if (params.imu.enabled && k > 0)
         ++predictions[std::string(toString(result.prediction)) +
                       (result.prediction == msd_vo::PredictionSource::Imu || result.prediction_reason.empty()
                            ? ""
@@ -388,7 +419,7 @@ static int run(int argc, char** argv)
           std::cerr << (interactive ? "\r" : "") << "frame " << i << ": " << toString(result.status) << ": "
                     << result.reason << "\n";
       }
-      if (i > 0)  // the first frame has no motion to estimate: its timing is not comparable
+      if (k > 0)  // the first frame has no motion to estimate: its timing is not comparable
       {
         const msd_vo::StageTimes& t = result.times;
         const double values[] = { t.detect_ms,   t.describe_ms, t.match_ms, t.estimate_ms,
@@ -396,9 +427,9 @@ static int run(int argc, char** argv)
         for (int s = 0; s < 7; ++s)
           series[s].values.push_back(values[s]);
       }
-      if (progress && (interactive ? true : (i + 1) % 100 == 0 || i + 1 == frames))
+      if (progress && (interactive ? true : (k + 1) % 100 == 0 || k + 1 == frames))
       {
-        std::cerr << (interactive ? "\r" : "") << "frame " << (i + 1) << "/" << frames << "  "
+        std::cerr << (interactive ? "\r" : "") << "frame " << (k + 1) << "/" << frames << "  "
                   << std::fixed << std::setprecision(1) << result.times.total_ms << " ms" << std::defaultfloat
                   << (interactive ? "   " : "\n") << std::flush;
       }
@@ -406,7 +437,7 @@ static int run(int argc, char** argv)
     if (interactive)
       std::cerr << "\n";
     if (msd_vo::tools::interruptSignal())
-      throw Interrupted{ frames };
+      throw Interrupted{ frames == 0 ? 0 : used.back() };
 
     // Input that no frame could use (e.g. images smaller than the descriptor patch) gives no trajectory.
     const auto invalid = not_ok.find(toString(msd_vo::TrackingStatus::InvalidInput));
@@ -419,8 +450,10 @@ static int run(int argc, char** argv)
     if (stats_file)
       stats_file->commit();
 
-    std::cout << "sequence " << sequence_dir << ": " << frames << " frames, " << sequence.imageSize().width << "x"
-              << sequence.imageSize().height << " px\n";
+    std::cout << "sequence " << sequence_dir << ": " << frames << " frames";
+    if (frame_step.value > 1)
+      std::cout << " (--frame-step " << frame_step.value << ": of the sequence's " << sequence.size() << ")";
+    std::cout << ", " << sequence.imageSize().width << "x" << sequence.imageSize().height << " px\n";
     std::cout << "poses written to " << output << (stats.empty() ? "" : ", per-frame statistics to " + stats) << "\n";
     int failed = 0;
     for (const auto& entry : not_ok)
@@ -446,10 +479,11 @@ static int run(int argc, char** argv)
       std::cout << "  " << std::left << std::setw(18) << s.name << std::right << std::setw(9) << median(s.values)
                 << std::setw(9) << mean(s.values) << "\n";
     std::cout << std::defaultfloat;
-    if (sequence.hasGroundTruth() && frames == sequence.size() && frames >= 2)
+    if (sequence.hasGroundTruth() && all_frames_used && frames >= 2)
     {
-      const msd_vo::KittiMetricResult metric = msd_vo::computeKittiMetric(sequence.groundTruth(), poses);
-      const msd_vo::AteResult ate = msd_vo::computeAte(sequence.groundTruth(), poses);
+      const std::vector<Eigen::Isometry3d> truth = framesOf(sequence.groundTruth(), used);
+      const msd_vo::KittiMetricResult metric = msd_vo::computeKittiMetric(truth, poses);
+      const msd_vo::AteResult ate = msd_vo::computeAte(truth, poses);
       if (metric.path_length < 1.0)
         std::cout << std::setprecision(4) << "accuracy vs poses.txt: the camera moves " << metric.path_length
                   << " m in all, too little for errors per metre; ATE RMSE " << ate.translation.rmse << " m\n";
@@ -464,8 +498,8 @@ static int run(int argc, char** argv)
                     << " deg/m)";
         std::cout << ", ATE RMSE " << ate.translation.rmse << " m\n";
       }
-      printPredictionCheck(sequence.groundTruth(), predicted, prediction_sources);
-      printCovarianceCheck(sequence, motions, covariances, tracked);
+      printPredictionCheck(truth, predicted, prediction_sources);
+      printCovarianceCheck(sequence, used, motions, covariances, tracked);
     }
   }
   catch (const Interrupted& interrupted)

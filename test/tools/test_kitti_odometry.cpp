@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -28,6 +29,14 @@ using msd_vo::test::lines;
 using msd_vo::test::ProgramRun;
 using msd_vo::test::quoted;
 using msd_vo::test::readText;
+
+/// The KITTI name of frame @p index's image ("000012.png").
+std::string frameFile(std::size_t index)
+{
+  std::ostringstream name;
+  name << std::setw(6) << std::setfill('0') << index << ".png";
+  return name.str();
+}
 
 class KittiOdometryProgram : public msd_vo::test::SyntheticSequenceTest
 {
@@ -84,7 +93,8 @@ TEST_F(KittiOdometryProgram, BadOptionsExitTwo)
   const std::string base = quoted(sequence()) + " --output " + quoted(work_ + "/poses.txt");
   for (const std::string& extra :
        { std::string("--set matcher/ratio"), std::string("--set matcher/ratio=2"), std::string("--bogus"),
-         std::string("--frames many"), std::string("--config ") + quoted(work_ + "/missing.yaml"),
+         std::string("--frames many"), std::string("--frame-step 0"), std::string("--frame-step -3"),
+         std::string("--config ") + quoted(work_ + "/missing.yaml"),
          std::string("extra_positional_argument") })
   {
     const ProgramRun r = run(base + " " + extra);
@@ -203,6 +213,77 @@ TEST_F(KittiOdometryProgram, FramesLimitAndOverridesApply)
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(lines(readText(poses)).size(), 4u);
   EXPECT_EQ(r.err, "");  // --quiet
+}
+
+/// A copy of @p sequence with every @p step-th frame only (the images as links, times.txt and
+/// poses.txt cut to the same lines) in @p folder: what --frame-step must be the same as.
+void writeEveryNthFrame(const std::string& sequence, std::size_t step, const std::string& folder)
+{
+  for (const char* images : { "image_0", "image_1" })
+    fs::create_directories(fs::path(folder) / images);
+  fs::copy_file(fs::path(sequence) / "calib.txt", fs::path(folder) / "calib.txt");
+  for (const char* text : { "times.txt", "poses.txt" })
+  {
+    const std::vector<std::string> all = lines(readText(sequence + "/" + text));
+    std::ofstream out(folder + "/" + text);
+    for (std::size_t i = 0; i < all.size(); i += step)
+      out << all[i] << "\n";
+  }
+  for (std::size_t i = 0, j = 0; fs::exists(fs::path(sequence) / "image_0" / frameFile(i)); i += step, ++j)
+    for (const char* images : { "image_0", "image_1" })
+      fs::create_symlink(fs::path(sequence) / images / frameFile(i), fs::path(folder) / images / frameFile(j));
+}
+
+TEST_F(KittiOdometryProgram, FrameStepIsTheSequenceWithEveryNthFrame)
+{
+  const std::string copy = work_ + "/every_third";
+  writeEveryNthFrame(sequence(), 3, copy);
+  const std::string poses = work_ + "/poses.txt";
+  const std::string stats = work_ + "/stats.csv";
+  const ProgramRun r =
+      run(quoted(sequence()) + " --quiet --frame-step 3 --output " + quoted(poses) + " --stats " + quoted(stats));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ProgramRun reference = run(quoted(copy) + " --quiet --output " + quoted(work_ + "/copy_poses.txt"));
+  ASSERT_EQ(reference.exit_code, 0) << reference.err;
+
+  // The same poses, and the ground truth compared at the same frames (the same metric).
+  EXPECT_EQ(lines(readText(poses)).size(), static_cast<std::size_t>((kFrames + 2) / 3));
+  EXPECT_EQ(readText(poses), readText(work_ + "/copy_poses.txt"));
+  const auto accuracy = [](const std::string& out) { return out.substr(out.find("accuracy vs poses.txt")); };
+  ASSERT_NE(r.out.find("accuracy vs poses.txt"), std::string::npos) << r.out;
+  ASSERT_NE(reference.out.find("accuracy vs poses.txt"), std::string::npos) << reference.out;
+  EXPECT_EQ(accuracy(r.out), accuracy(reference.out));
+  EXPECT_NE(r.out.find(std::to_string((kFrames + 2) / 3) + " frames (--frame-step 3: of the sequence's " +
+                       std::to_string(kFrames) + ")"),
+            std::string::npos)
+      << r.out;
+  // The stats name each frame by its index in the sequence.
+  const std::vector<std::string> csv = lines(readText(stats));
+  ASSERT_EQ(csv.size(), static_cast<std::size_t>((kFrames + 2) / 3 + 1));
+  for (std::size_t row = 1; row < csv.size(); ++row)
+    EXPECT_EQ(csv[row].rfind(std::to_string(3 * (row - 1)) + ",", 0), 0u) << csv[row];
+
+  // --frames counts the frames used.
+  const ProgramRun limited = run(quoted(sequence()) + " --quiet --frame-step 3 --frames 2 --output " + quoted(poses));
+  ASSERT_EQ(limited.exit_code, 0) << limited.err;
+  EXPECT_EQ(lines(readText(poses)).size(), 2u);
+}
+
+TEST_F(KittiOdometryProgram, RealImagesAreTrackedAtFourTimesTheSpeed)
+{
+  // Every 4th frame of the KITTI clips: 4.7 m (kitti_raw_0001) and 4.6 m (kitti_odom06_0050)
+  // between frames, as at 170 km/h at 10 Hz (README, "Faster driving"). No frame may be lost.
+  const char* data = std::getenv("MSD_VO_DATA");
+  if (data == nullptr)
+    GTEST_SKIP() << "MSD_VO_DATA is not set (e.g. MSD_VO_DATA=/work/shared/data)";
+  for (const char* clip : { "kitti_raw_0001", "kitti_odom06_0050" })
+  {
+    const ProgramRun r = run(quoted(std::string(data) + "/" + clip) + " --quiet --frame-step 4 --output " +
+                             quoted(work_ + "/poses.txt"));
+    ASSERT_EQ(r.exit_code, 0) << clip << ": " << r.err;
+    EXPECT_NE(r.out.find("frames not tracked: 0\n"), std::string::npos) << clip << ": " << r.out;
+    EXPECT_NE(r.out.find("translational error"), std::string::npos) << clip << ": " << r.out;
+  }
 }
 
 TEST_F(KittiOdometryProgram, PrintConfigShowsTheEffectiveParameters)
