@@ -112,6 +112,8 @@ estimator:
   joint_refinement: true
   # estimate a disparity offset of the rectified pair with the motion (needs joint_refinement)
   estimate_disparity_offset: true
+  # also estimate a scale error of the right image about cx, as a left/right focal length ratio gives (needs estimate_disparity_offset)
+  estimate_right_scale: true
   # RANSAC random seed
   seed: 42
 
@@ -134,6 +136,14 @@ odometry:
   disparity_offset_std_px: 0.1
   # bound on the accumulated information of the learnt disparity offset [1/px^2]
   disparity_offset_max_information: 3000.0
+  # initial right-image scale correction: right-image u is moved by minus this times (u - cx) / cx [px]
+  right_scale_px: 0.0
+  # uncertainty (1 sigma) of the initial right-image scale correction [px]
+  right_scale_std_px: 0.1
+  # bound on the accumulated information of the learnt right-image scale correction [1/px^2]
+  right_scale_max_information: 100000.0
+  # the learnt right-image scale correction is applied only by what it exceeds this by [px]
+  right_scale_deadband_px: 0.1
 
 window:
   # keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)

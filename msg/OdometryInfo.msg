@@ -9,6 +9,9 @@ string reason            # why the status is not "ok" (empty when ok)
 bool ok                  # true when this frame's motion was estimated from the images
 bool reference_changed   # this frame became the reference frame for the next ones
 float64 disparity_offset_px  # disparity offset of the rectified pair learnt so far [px] (see config/msd_vo.yaml)
+float64 right_scale_px       # right-image scale correction learnt so far [px at the left image border]: the
+                             # right-image u move by minus this times (u - cx) / cx, applied beyond
+                             # odometry/right_scale_deadband_px (estimator/estimate_right_scale)
 float64 exposure_change      # brightness of the left image over the reference keyframe's (median over the matched
                              # patches; 1 when not measured); refinements across a change of
                              # refinement/gain_change_threshold or more use normalised cross-correlation

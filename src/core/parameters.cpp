@@ -82,6 +82,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "final Gauss-Newton over the motion and the 3-D points with all four observations");
   v.visit("estimator/estimate_disparity_offset", e.estimate_disparity_offset,
           "estimate a disparity offset of the rectified pair with the motion (needs joint_refinement)");
+  v.visit("estimator/estimate_right_scale", e.estimate_right_scale,
+          "also estimate a scale error of the right image about cx, as a left/right focal length ratio gives (needs estimate_disparity_offset)");
   v.visit("estimator/seed", e.seed, "RANSAC random seed");
 
   OdometryParams& o = p.odometry;
@@ -100,6 +102,14 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "uncertainty (1 sigma) of the initial disparity offset [px]");
   v.visit("odometry/disparity_offset_max_information", o.disparity_offset_max_information,
           "bound on the accumulated information of the learnt disparity offset [1/px^2]");
+  v.visit("odometry/right_scale_px", o.right_scale_px,
+          "initial right-image scale correction: right-image u is moved by minus this times (u - cx) / cx [px]");
+  v.visit("odometry/right_scale_std_px", o.right_scale_std_px,
+          "uncertainty (1 sigma) of the initial right-image scale correction [px]");
+  v.visit("odometry/right_scale_max_information", o.right_scale_max_information,
+          "bound on the accumulated information of the learnt right-image scale correction [1/px^2]");
+  v.visit("odometry/right_scale_deadband_px", o.right_scale_deadband_px,
+          "the learnt right-image scale correction is applied only by what it exceeds this by [px]");
 
   WindowParams& w = p.window;
   v.visit("window/window_size", w.window_size,

@@ -556,39 +556,51 @@ bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorresponde
 
 // Gauss-Newton on the motion, the disparity offset and every inlier point, eliminating the points
 // with the Schur complement (each point couples only to itself and the global parameters): per
-// iteration O(n) small blocks and one 7x7 solve. The offset is the 7th global parameter: it shifts
+// iteration O(n) small blocks and one G x G solve. The offset is the 7th global parameter: it shifts
 // every right-image u prediction; without estimate_disparity_offset it stays 0 and only the 6x6
-// motion block is solved.
-bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                                          const std::vector<int>& inliers, double offset_prior_information,
-                                          JointSolution* solution)
+// motion block is solved. With estimate_right_scale (G = 8) the 8th is the right image's scale
+// about cx (estimate_right_scale): the correction k moves a right u by k (u - cx) / cx.
+template <int G>
+bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
+                                              const std::vector<int>& inliers, double offset_prior_information,
+                                              const RightScalePrior& scale_prior, JointSolution* solution,
+                                              std::vector<Eigen::Matrix<double, G, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, G, 3>>>& joint_cross,
+                                              bool one_step)
 {
+  static_assert(G == 7 || G == 8, "the motion, the offset and optionally the right image's scale");
+  static_cast<void>(scale_prior);  // G == 7: unused
+  using MatrixG = Eigen::Matrix<double, G, G>;
+  using VectorG = Eigen::Matrix<double, G, 1>;
   const int n = static_cast<int>(inliers.size());
   solution->iterations = 0;
   if (n < 3)
     return false;
+  // one_step continues from the points of the solve before it (the same inliers).
+  const bool restart = !one_step || static_cast<int>(joint_points_.size()) != n;
   joint_points_.resize(n);
   joint_point_inverse_.resize(n);
-  joint_cross_.resize(n);
+  joint_cross.resize(n);
   joint_point_gradient_.resize(n);
   for (int k = 0; k < n; ++k)
   {
     const StereoCorrespondence& c = data[inliers[k]];
     if (!c.ref_left.allFinite() || !c.ref_right.allFinite())
       return false;
-    joint_points_[k] = c.point_ref;
+    if (restart)
+      joint_points_[k] = c.point_ref;
   }
 
   const bool with_offset = params_.estimate_disparity_offset;
   Eigen::Isometry3d motion = solution->cur_from_ref;
-  double offset = 0.0;
+  double offset = one_step ? solution->offset : 0.0;
+  double scale = 0.0;  // G == 8 only
   double variance = 1.0;  // of the residuals, for weighting the offset prior; updated every iteration
   Eigen::Vector4d r;
   Eigen::Matrix<double, 4, 3> j;
   for (int it = 0; it < params_.max_iterations; ++it)
   {
-    Matrix7d schur = Matrix7d::Zero();
-    Vector7d gradient = Vector7d::Zero();
+    MatrixG schur = MatrixG::Zero();
+    VectorG gradient = VectorG::Zero();
     double error = 0.0;
     const Eigen::Matrix3d rotation = motion.linear();
     for (int k = 0; k < n; ++k)
@@ -597,26 +609,44 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
       const Eigen::Vector3d& x = joint_points_[k];
       Eigen::Matrix3d point_block;
       Eigen::Vector3d point_gradient;
-      Eigen::Matrix<double, 7, 3> cross = Eigen::Matrix<double, 7, 3>::Zero();
+      Eigen::Matrix<double, G, 3> cross = Eigen::Matrix<double, G, 3>::Zero();
       // Reference pair: the point and the offset (right u, residual row 2).
       if (!camera.stereoResidual(x, c.ref_left, c.ref_right, kMinDepth, &r, &j))
         return false;
-      r[2] += offset;
+      [[maybe_unused]] const double ref_lever = (c.ref_right.x() - camera.cx) / camera.cx;  // d r[2] / d scale
+      if constexpr (G == 8)
+        r[2] += offset + scale * ref_lever;
+      else
+        r[2] += offset;
       point_block.noalias() = j.transpose() * j;
       point_gradient.noalias() = j.transpose() * r;
       error += r.squaredNorm();
       schur(6, 6) += 1.0;
       gradient(6) += r[2];
       cross.row(6) += j.row(2);
+      if constexpr (G == 8)
+      {
+        schur(6, 7) += ref_lever;
+        schur(7, 6) += ref_lever;
+        schur(7, 7) += ref_lever * ref_lever;
+        gradient(7) += ref_lever * r[2];
+        cross.row(7) += ref_lever * j.row(2);
+      }
       // Current pair: y = R x + t; d y / d delta = [I, -[y]x], d y / d x = R.
       const Eigen::Vector3d y = motion * x;
       if (!camera.stereoResidual(y, c.left, c.right, kMinDepth, &r, &j))
         return false;
-      r[2] += offset;
-      Eigen::Matrix<double, 4, 7> j_global = Eigen::Matrix<double, 4, 7>::Zero();
-      j_global.leftCols<3>() = j;
-      j_global.block<4, 3>(0, 3) = -j * skew(y);
+      [[maybe_unused]] const double cur_lever = (c.right.x() - camera.cx) / camera.cx;
+      if constexpr (G == 8)
+        r[2] += offset + scale * cur_lever;
+      else
+        r[2] += offset;
+      Eigen::Matrix<double, 4, G> j_global = Eigen::Matrix<double, 4, G>::Zero();
+      j_global.template leftCols<3>() = j;
+      j_global.template block<4, 3>(0, 3) = -j * skew(y);
       j_global(2, 6) = 1.0;
+      if constexpr (G == 8)
+        j_global(2, 7) = cur_lever;
       const Eigen::Matrix<double, 4, 3> j_point = j * rotation;
       point_block.noalias() += j_point.transpose() * j_point;
       point_gradient.noalias() += j_point.transpose() * r;
@@ -630,20 +660,26 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
       schur.noalias() -= cross * inverse * cross.transpose();
       gradient.noalias() -= cross * (inverse * point_gradient);
       joint_point_inverse_[k] = inverse;
-      joint_cross_[k] = cross;
+      joint_cross[k] = cross;
       joint_point_gradient_[k] = point_gradient;
     }
-    // 8 residuals per point; 3 unknowns per point, 6 for the motion, 1 for the offset.
-    const double dof = 5.0 * n - (with_offset ? 7.0 : 6.0);
+    // 8 residuals per point; 3 unknowns per point, 6 for the motion, 1 for the offset (and 1 for
+    // the scale).
+    const double dof = 5.0 * n - (with_offset ? 7.0 : 6.0) - (G == 8 ? 1.0 : 0.0);
     variance = std::max(error / dof, params_.residual_std_floor_px * params_.residual_std_floor_px);
-    Vector7d delta = Vector7d::Zero();
+    VectorG delta = VectorG::Zero();
     if (with_offset)
     {
       // Prior from the earlier frames: the offset correction is 0 with this information [1/px^2],
       // in the units of these unweighted normal equations (times the residual variance).
       schur(6, 6) += offset_prior_information * variance;
       gradient(6) += offset_prior_information * variance * offset;
-      const Eigen::LLT<Matrix7d> llt(schur);
+      if constexpr (G == 8)
+      {
+        schur(7, 7) += scale_prior.information * variance;
+        gradient(7) += scale_prior.information * variance * (scale - scale_prior.mean_px);
+      }
+      const Eigen::LLT<MatrixG> llt(schur);
       if (llt.info() != Eigen::Success)
         return false;
       delta = -llt.solve(gradient);
@@ -651,43 +687,75 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
     else
     {
       Eigen::LLT<Matrix6d> llt;
-      if (!factorise(schur.topLeftCorner<6, 6>(), &llt))
+      if (!factorise(schur.template topLeftCorner<6, 6>(), &llt))
         return false;
-      delta.head<6>() = -llt.solve(gradient.head<6>());
+      delta.template head<6>() = -llt.solve(gradient.template head<6>());
     }
     if (!delta.allFinite())
       return false;
     for (int k = 0; k < n; ++k)
     {
-      joint_points_[k] -= joint_point_inverse_[k] * (joint_point_gradient_[k] + joint_cross_[k].transpose() * delta);
+      joint_points_[k] -= joint_point_inverse_[k] * (joint_point_gradient_[k] + joint_cross[k].transpose() * delta);
     }
-    motion = applyLeftPerturbation(delta.head<6>(), motion);
+    motion = applyLeftPerturbation(delta.template head<6>(), motion);
     offset += delta(6);
+    if constexpr (G == 8)
+      scale += delta(7);
     solution->iterations = it + 1;
-    if (delta.norm() < params_.convergence_step)
+    if (one_step || delta.norm() < params_.convergence_step)
     {
-      // The motion's information with the offset marginalised out, and the offset's own
-      // information from this frame alone (prior removed).
+      // The motion's information with the offset (and the scale) marginalised out, and their own
+      // information from this frame alone (priors removed).
+      solution->scale_information = 0.0;
       if (with_offset)
       {
-        // The motion is known better thanks to the prior on the offset: marginalise with it.
-        solution->information = schur.topLeftCorner<6, 6>() - schur.topRightCorner<6, 1>() *
-                                                                  schur.bottomLeftCorner<1, 6>() / schur(6, 6);
-        schur(6, 6) -= offset_prior_information * variance;
-        const Vector6d coupling = schur.topRightCorner<6, 1>();
-        Eigen::LLT<Matrix6d> motion_block;
-        const double marginal = factorise(schur.topLeftCorner<6, 6>(), &motion_block) ?
-                                    schur(6, 6) - coupling.dot(motion_block.solve(coupling)) :
-                                    0.0;
-        solution->offset_information = std::max(0.0, marginal) / variance;
+        if constexpr (G == 8)
+        {
+          // The motion is known better thanks to the priors: marginalise with them.
+          const Eigen::Matrix2d globals = schur.template bottomRightCorner<2, 2>();
+          solution->information = schur.template topLeftCorner<6, 6>() - schur.template topRightCorner<6, 2>() *
+                                                                             globals.inverse() *
+                                                                             schur.template bottomLeftCorner<2, 6>();
+          schur(6, 6) -= offset_prior_information * variance;
+          schur(7, 7) -= scale_prior.information * variance;
+          const Eigen::Matrix<double, 6, 2> coupling = schur.template topRightCorner<6, 2>();
+          Eigen::LLT<Matrix6d> motion_block;
+          double offset_marginal = 0.0;
+          double scale_marginal = 0.0;
+          if (factorise(schur.template topLeftCorner<6, 6>(), &motion_block))
+          {
+            // Each with the motion and the other one marginalised out.
+            const Eigen::Matrix2d b = schur.template bottomRightCorner<2, 2>() - coupling.transpose() * motion_block.solve(coupling);
+            if (b(1, 1) > 0.0)
+              offset_marginal = b(0, 0) - b(0, 1) * b(1, 0) / b(1, 1);
+            if (b(0, 0) > 0.0)
+              scale_marginal = b(1, 1) - b(0, 1) * b(1, 0) / b(0, 0);
+          }
+          solution->offset_information = std::max(0.0, offset_marginal) / variance;
+          solution->scale_information = std::max(0.0, scale_marginal) / variance;
+        }
+        else
+        {
+          // The motion is known better thanks to the prior on the offset: marginalise with it.
+          solution->information = schur.template topLeftCorner<6, 6>() - schur.template topRightCorner<6, 1>() *
+                                                                             schur.template bottomLeftCorner<1, 6>() / schur(6, 6);
+          schur(6, 6) -= offset_prior_information * variance;
+          const Vector6d coupling = schur.template topRightCorner<6, 1>();
+          Eigen::LLT<Matrix6d> motion_block;
+          const double marginal = factorise(schur.template topLeftCorner<6, 6>(), &motion_block) ?
+                                      schur(6, 6) - coupling.dot(motion_block.solve(coupling)) :
+                                      0.0;
+          solution->offset_information = std::max(0.0, marginal) / variance;
+        }
       }
       else
       {
-        solution->information = schur.topLeftCorner<6, 6>();
+        solution->information = schur.template topLeftCorner<6, 6>();
         solution->offset_information = 0.0;
       }
       solution->cur_from_ref = motion;
       solution->offset = offset;
+      solution->scale = scale;
       solution->squared_error = error;
       solution->dof = dof;
       return true;
@@ -696,9 +764,38 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
   return false;
 }
 
+bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
+                                          const std::vector<int>& inliers, double offset_prior_information,
+                                          const RightScalePrior& scale_prior, JointSolution* solution)
+{
+  // The motion with the scale correction the observations carry (what the caller applies), so that
+  // a correction the caller does not apply does not enter the motion either ...
+  if (!refineJointlyWith<7>(camera, data, inliers, offset_prior_information, scale_prior, solution, joint_cross_,
+                            false))
+    return false;
+  solution->scale = 0.0;
+  solution->scale_information = 0.0;
+  if (!params_.estimate_disparity_offset || !params_.estimate_right_scale)
+    return true;
+  // ... and the scale, for the caller to learn, from the same data with it as an unknown too: one
+  // Gauss-Newton step from that solution (its motion, offset and refined points; the scale enters
+  // the residuals linearly), of which only the scale and its information are used.
+  JointSolution with_scale;
+  with_scale.cur_from_ref = solution->cur_from_ref;
+  with_scale.offset = solution->offset;
+  if (refineJointlyWith<8>(camera, data, inliers, offset_prior_information, scale_prior, &with_scale,
+                           joint_cross_scale_, true))
+  {
+    solution->scale = with_scale.scale;
+    solution->scale_information = with_scale.scale_information;
+  }
+  return true;
+}
+
 MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
                                                const std::vector<StereoCorrespondence>& data,
-                                               const Eigen::Isometry3d& prior, double offset_prior_information)
+                                               const Eigen::Isometry3d& prior, double offset_prior_information,
+                                               const RightScalePrior& scale_prior)
 {
   MotionEstimate result;
   result.covariance = MotionEstimate::kUnknownVariance * Matrix6d::Identity();
@@ -920,7 +1017,7 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
   {
     JointSolution joint;
     joint.cur_from_ref = motion;
-    if (refineJointly(camera, data, inliers, offset_prior_information, &joint))
+    if (refineJointly(camera, data, inliers, offset_prior_information, scale_prior, &joint))
     {
       motion = joint.cur_from_ref;
       information = joint.information;
@@ -928,6 +1025,8 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
       dof = joint.dof;
       result.disparity_offset_px = joint.offset;
       result.disparity_offset_information = joint.offset_information;
+      result.right_scale_px = joint.scale;
+      result.right_scale_information = joint.scale_information;
     }
     result.gauss_newton_iterations += joint.iterations;
   }

@@ -55,6 +55,24 @@ TrackingStatus trackingStatusOf(EstimateStatus status)
   return TrackingStatus::InvalidInput;
 }
 
+/// The learnt right-image scale correction as applied: only by what its size exceeds the
+/// deadband by (OdometryParams::right_scale_deadband_px).
+double appliedRightScale(double learnt, double deadband)
+{
+  if (learnt > deadband)
+    return learnt - deadband;
+  if (learnt < -deadband)
+    return learnt + deadband;
+  return 0.0;
+}
+
+/// A right-image u corrected by the right-image scale correction @p scale [px at u = 0].
+template <typename Real>
+Real scaleCorrected(Real u, double scale, double cx)
+{
+  return scale == 0.0 ? u : static_cast<Real>(u - scale * (u - cx) / cx);
+}
+
 }  // namespace
 
 const char* toString(TrackingStatus status)
@@ -94,7 +112,10 @@ std::string OdometryParams::validate() const
             "must be in [odometry/min_matches = " + ParameterCheck::text(min_matches) + ", 1000000]")
       .inRangeAbove("odometry/failure_variance", failure_variance, 0.0, 1e12)
       .inRange("odometry/disparity_offset_px", disparity_offset_px, -5.0, 5.0)
-      .inRange("odometry/disparity_offset_std_px", disparity_offset_std_px, 1e-6, 100.0);
+      .inRange("odometry/disparity_offset_std_px", disparity_offset_std_px, 1e-6, 100.0)
+      .inRange("odometry/right_scale_px", right_scale_px, -5.0, 5.0)
+      .inRange("odometry/right_scale_std_px", right_scale_std_px, 1e-6, 100.0)
+      .inRange("odometry/right_scale_deadband_px", right_scale_deadband_px, 0.0, 5.0);
   if (!check.ok())
     return check.message();
   const double prior_information = 1.0 / (disparity_offset_std_px * disparity_offset_std_px);
@@ -102,6 +123,12 @@ std::string OdometryParams::validate() const
                  disparity_offset_max_information <= 1e12,
              "odometry/disparity_offset_max_information", disparity_offset_max_information,
              "must be in [1 / odometry/disparity_offset_std_px^2 = " + ParameterCheck::text(prior_information) +
+                 ", 1e12]");
+  const double scale_prior_information = 1.0 / (right_scale_std_px * right_scale_std_px);
+  check.rule(std::isfinite(right_scale_max_information) && right_scale_max_information >= scale_prior_information &&
+                 right_scale_max_information <= 1e12,
+             "odometry/right_scale_max_information", right_scale_max_information,
+             "must be in [1 / odometry/right_scale_std_px^2 = " + ParameterCheck::text(scale_prior_information) +
                  ", 1e12]");
   return check.message();
 }
@@ -223,6 +250,8 @@ void StereoOdometry::restartTracking()
   // bag, ~reset_pose) must give the same trajectory as a fresh one.
   disparity_offset_ = params_.odometry.disparity_offset_px;
   disparity_offset_information_ = 1.0 / (params_.odometry.disparity_offset_std_px * params_.odometry.disparity_offset_std_px);
+  right_scale_ = params_.odometry.right_scale_px;
+  right_scale_information_ = 1.0 / (params_.odometry.right_scale_std_px * params_.odometry.right_scale_std_px);
 }
 
 void StereoOdometry::reset()
@@ -294,6 +323,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   FrameResult result;
   result.stamp = stamp;
   result.disparity_offset_px = disparity_offset_;
+  result.right_scale_px = right_scale_;
   result.pose = pose_;
   result.pose_covariance = pose_covariance_;
   result.motion_covariance = Covariance6d::Identity() * params_.odometry.failure_variance;
@@ -398,8 +428,11 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
     result.times.total_ms = millisecondsSince(start);
     return result;
   }
-  const MotionEstimate estimate =
-      estimator_->estimate(camera_, correspondences_, prior, disparity_offset_information_);
+  // The scale prior is relative to the correction the correspondences carry (within the deadband
+  // the learnt one is not applied).
+  const MotionEstimate estimate = estimator_->estimate(
+      camera_, correspondences_, prior, disparity_offset_information_,
+      RightScalePrior{ right_scale_ - correspondence_scale_, right_scale_information_ });
   result.counts.inliers = static_cast<int>(estimate.inliers.size());
   result.point_share = estimate.largest_point_share;
   if (estimate.status == EstimateStatus::Unverifiable && prediction_ != PredictionSource::None)
@@ -444,6 +477,13 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
     disparity_offset_information_ = std::min(disparity_offset_information_ + estimate.disparity_offset_information,
                                              params_.odometry.disparity_offset_max_information);
   }
+  if (estimate.right_scale_information > 0.0)
+  {
+    // The same for the right-image scale, whose correction is relative to the one applied.
+    right_scale_ = correspondence_scale_ + estimate.right_scale_px;
+    right_scale_information_ = std::min(right_scale_information_ + estimate.right_scale_information,
+                                        params_.odometry.right_scale_max_information);
+  }
   result.motion_covariance = estimate.covariance;
   result.pose_covariance = ad * reference_->pose_covariance * ad.transpose() + estimate.covariance;
 
@@ -476,6 +516,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   if (keyframe)
     makeReference(result);
   result.disparity_offset_px = disparity_offset_;
+  result.right_scale_px = right_scale_;
   result.times.estimate_ms = millisecondsSince(estimating) - result.times.window_ms;
   result.times.total_ms = millisecondsSince(start);
   return result;
@@ -533,6 +574,7 @@ void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen
   const std::vector<cv::KeyPoint>& left = reference_->features[0].keypoints;
   const std::vector<cv::KeyPoint>& right = reference_->features[1].keypoints;
   const cv::Size size = reference_->image[0].size();
+  const double scale = appliedRightScale(right_scale_, params_.odometry.right_scale_deadband_px);
   predicted.resize(reference_->stereo.size());
   for (std::size_t i = 0; i < reference_->stereo.size(); ++i)
   {
@@ -542,7 +584,9 @@ void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen
       predicted[i] = pl;
       continue;
     }
-    const double disparity = pl.x - right[reference_->stereo[i].right].pt.x + disparity_offset_;
+    const float pr = right[reference_->stereo[i].right].pt.x;
+    const double disparity = pl.x - pr + disparity_offset_ +
+                             (scale == 0.0 ? 0.0 : scale * (pr - disparity_offset_ - camera_.cx) / camera_.cx);
     const Eigen::Vector3d point = cur_from_ref_prior * camera_.triangulate(pl.x, pl.y, disparity);
     predicted[i] = cv::Point2f(-1.0f, -1.0f);
     if (point.z() <= 0.0)
@@ -560,6 +604,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
   correspondence_keypoints_.clear();
   correspondence_right_.clear();
   correspondence_offset_ = disparity_offset_;
+  correspondence_scale_ = appliedRightScale(right_scale_, params_.odometry.right_scale_deadband_px);
   const auto& left_ref = reference_->features[0].keypoints;
   const auto& right_ref = reference_->features[1].keypoints;
   const auto& left_cur = current_->features[0].keypoints;
@@ -585,9 +630,12 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
       refiner.refine(reference_->image[1], right_ref[quad.right_ref].pt, pr_ref, ref_right_cost);
       refiner.refine(current_->image[1], right_cur[quad.right_cur].pt, pr_cur, cur_right_cost);
     }
-    // Undo the disparity offset learnt so far (see OdometryParams::disparity_offset_px).
+    // Undo the disparity offset learnt so far (see OdometryParams::disparity_offset_px), then the
+    // right-image scale as far as it is applied (OdometryParams::right_scale_deadband_px).
     pr_ref.x -= static_cast<float>(disparity_offset_);
     pr_cur.x -= static_cast<float>(disparity_offset_);
+    pr_ref.x = scaleCorrected(pr_ref.x, correspondence_scale_, camera_.cx);
+    pr_cur.x = scaleCorrected(pr_cur.x, correspondence_scale_, camera_.cx);
     const double disparity = pl_ref.x - pr_ref.x;
     if (!(disparity > 0.0))
       continue;
@@ -769,7 +817,8 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
                        params_.refinement.costFor(gain * brightness_ratio_[2])))
     {
       observation.left = Eigen::Vector2d(left.x, left.y);
-      observation.right = Eigen::Vector2d(right.x - correspondence_offset_, right.y);
+      observation.right = Eigen::Vector2d(
+          scaleCorrected(right.x - correspondence_offset_, correspondence_scale_, camera_.cx), right.y);
     }
     window_observations_.push_back(observation);
   }

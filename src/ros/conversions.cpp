@@ -346,6 +346,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.ok = result.ok();
   info.reference_changed = result.reference_changed;
   info.disparity_offset_px = result.disparity_offset_px;
+  info.right_scale_px = result.right_scale_px;
   info.exposure_change = result.exposure_change;
   info.point_share = result.point_share;
   info.prediction = toString(result.prediction);

@@ -68,6 +68,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "estimator/reference_noise_ratio", { "-1" } },
     { "estimator/joint_refinement", {} },
     { "estimator/estimate_disparity_offset", {} },
+    { "estimator/estimate_right_scale", {} },
     { "estimator/seed", {} },
     { "odometry/reference_min_flow_px", { "-1" } },
     { "odometry/min_corners", { "2" } },
@@ -78,6 +79,10 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/disparity_offset_px", { "6", "-6" } },
     { "odometry/disparity_offset_std_px", { "0" } },
     { "odometry/disparity_offset_max_information", { "1" } },  // < 1 / disparity_offset_std_px^2 (100)
+    { "odometry/right_scale_px", { "6", "-6" } },
+    { "odometry/right_scale_std_px", { "0" } },
+    { "odometry/right_scale_max_information", { "1", "1e13" } },  // < 1 / right_scale_std_px^2 (100), > 1e12
+    { "odometry/right_scale_deadband_px", { "-0.1", "6" } },
     { "window/window_size", { "0", "101" } },
     { "window/anchor_tracks", {} },
     { "window/prefer_tracked", {} },

@@ -475,12 +475,16 @@ TEST(StereoMotionEstimator, ReferenceNoiseModelKeepsTheCovarianceConsistent)
  * Points at 5-50 m observed in both stereo pairs (reference and current) with Gaussian noise; the
  * point_ref given to the estimator is triangulated from the noisy reference observations, as the
  * pipeline does. Every right-image u (reference and current) is shifted by disparity_offset_px,
- * as a slightly mis-rectified pair would.
+ * as a slightly mis-rectified pair would, and moved by right_scale_px (u - cx) / cx, as a right
+ * camera whose focal length is off by the fraction right_scale_px / cx would.
  */
 std::vector<StereoCorrespondence> makeTwoViewScene(std::mt19937& rng, const StereoCamera& camera,
                                                    const Eigen::Isometry3d& cur_from_ref, int count, double noise_px,
-                                                   double disparity_offset_px)
+                                                   double disparity_offset_px, double right_scale_px = 0.0)
 {
+  const auto scaled = [&](const Eigen::Vector2d& right) {
+    return Eigen::Vector2d(right.x() + right_scale_px * (right.x() - camera.cx) / camera.cx, right.y());
+  };
   std::uniform_real_distribution<double> u_dist(0.0, 1242.0);
   std::uniform_real_distribution<double> v_dist(0.0, 375.0);
   std::uniform_real_distribution<double> depth_dist(5.0, 50.0);
@@ -497,13 +501,13 @@ std::vector<StereoCorrespondence> makeTwoViewScene(std::mt19937& rng, const Ster
       continue;
     StereoCorrespondence c;
     c.ref_left = camera.projectLeft(point) + Eigen::Vector2d(jitter(), jitter());
-    c.ref_right = camera.projectRight(point) + Eigen::Vector2d(disparity_offset_px + jitter(), jitter());
+    c.ref_right = scaled(camera.projectRight(point)) + Eigen::Vector2d(disparity_offset_px + jitter(), jitter());
     const double disparity = c.ref_left.x() - c.ref_right.x();
     if (disparity < 1.0)
       continue;
     c.point_ref = camera.triangulate(c.ref_left.x(), c.ref_left.y(), disparity);
     c.left = camera.projectLeft(cur) + Eigen::Vector2d(jitter(), jitter());
-    c.right = camera.projectRight(cur) + Eigen::Vector2d(disparity_offset_px + jitter(), jitter());
+    c.right = scaled(camera.projectRight(cur)) + Eigen::Vector2d(disparity_offset_px + jitter(), jitter());
     data.push_back(c);
   }
   return data;
@@ -566,6 +570,77 @@ TEST(StereoMotionEstimator, JointRefinementPriorHoldsTheOffset)
   // The prior does not count as this frame's information.
   EXPECT_NEAR(held.disparity_offset_information, free_fit.disparity_offset_information,
               0.05 * free_fit.disparity_offset_information);
+}
+
+TEST(StereoMotionEstimator, JointRefinementFindsTheRightImageScale)
+{
+  // A right camera whose focal length is 0.1 % long (0.6 px at the image border) biases the depth
+  // of the points on the two image sides in opposite directions, and so the rotation about the
+  // vertical axis. The estimator reports the scale correction (its motion keeps the correction
+  // the observations carry: none here); with the observations corrected by it, as StereoOdometry
+  // does, the motion and the offset come out right (noise-free data: up to the correction's
+  // second order, k^2 (u - cx) / cx^2 < 1e-3 px).
+  const StereoCamera camera = kittiCamera();
+  std::mt19937 rng(23);
+  const Eigen::Isometry3d truth = randomMotion(rng, 1.5, 2.0 * kDeg);
+  std::vector<StereoCorrespondence> data = makeTwoViewScene(rng, camera, truth, 200, 0.0, 0.2, 0.6);
+  EstimatorParams params;
+  params.inlier_threshold_px = 2.0;
+  ASSERT_TRUE(params.estimate_right_scale);  // the default
+  const MotionEstimate estimate = StereoMotionEstimator(params).estimate(camera, data, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(estimate.status, EstimateStatus::Ok) << estimate.reason;
+  expectFiniteOutput(estimate);
+  EXPECT_NEAR(estimate.right_scale_px, 0.6, 0.01);
+  EXPECT_GT(estimate.right_scale_information, 0.0);
+
+  params.estimate_right_scale = false;
+  const MotionEstimate offset_only = StereoMotionEstimator(params).estimate(camera, data, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(offset_only.status, EstimateStatus::Ok) << offset_only.reason;
+  EXPECT_EQ(offset_only.right_scale_px, 0.0);
+  EXPECT_EQ(offset_only.right_scale_information, 0.0);
+  // The same motion: the scale is reported, not applied.
+  EXPECT_TRUE(estimate.cur_from_ref.matrix() == offset_only.cur_from_ref.matrix());
+  EXPECT_GT(rotationError(offset_only.cur_from_ref, truth), 1e-4);
+
+  for (StereoCorrespondence& c : data)
+  {
+    for (Eigen::Vector2d* right : { &c.ref_right, &c.right })
+      right->x() -= estimate.right_scale_px * (right->x() - camera.cx) / camera.cx;
+    c.point_ref = camera.triangulate(c.ref_left.x(), c.ref_left.y(), c.ref_left.x() - c.ref_right.x());
+  }
+  params.estimate_right_scale = true;
+  const MotionEstimate corrected = StereoMotionEstimator(params).estimate(camera, data, Eigen::Isometry3d::Identity());
+  ASSERT_EQ(corrected.status, EstimateStatus::Ok) << corrected.reason;
+  std::cout << "rotation error " << rotationError(offset_only.cur_from_ref, truth) << " rad, with the observations "
+            << "corrected by the reported scale " << rotationError(corrected.cur_from_ref, truth) << " rad" << std::endl;
+  EXPECT_LT(rotationError(corrected.cur_from_ref, truth), 1e-6);
+  EXPECT_LT(translationError(corrected.cur_from_ref, truth), 1e-4);
+  EXPECT_NEAR(corrected.disparity_offset_px, 0.2, 0.01);
+  EXPECT_LT(std::abs(corrected.right_scale_px), 0.01);
+}
+
+TEST(StereoMotionEstimator, RightScalePriorHoldsTheCorrectionAtItsMean)
+{
+  // A strong prior holds the correction at the prior's mean (what the earlier frames expect on top
+  // of the correction applied); its information is not counted as this frame's.
+  const StereoCamera camera = kittiCamera();
+  std::mt19937 rng(24);
+  const Eigen::Isometry3d truth = randomMotion(rng, 1.5, 2.0 * kDeg);
+  EstimatorParams params;
+  params.inlier_threshold_px = 2.0;
+  StereoMotionEstimator estimator(params);
+  const std::vector<StereoCorrespondence> clean = makeTwoViewScene(rng, camera, truth, 150, 0.2, 0.0, 0.0);
+  const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0);
+  const MotionEstimate held =
+      estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0, RightScalePrior{ 0.3, 1e8 });
+  ASSERT_EQ(free_fit.status, EstimateStatus::Ok) << free_fit.reason;
+  ASSERT_EQ(held.status, EstimateStatus::Ok) << held.reason;
+  ASSERT_GT(free_fit.right_scale_information, 0.0);
+  const double sigma = 1.0 / std::sqrt(free_fit.right_scale_information);
+  std::cout << "scale without prior " << free_fit.right_scale_px << " px, sigma " << sigma << " px" << std::endl;
+  EXPECT_LT(std::abs(free_fit.right_scale_px), 3.0 * sigma);
+  EXPECT_NEAR(held.right_scale_px, 0.3, 1e-3 * sigma);
+  EXPECT_NEAR(held.right_scale_information, free_fit.right_scale_information, 0.05 * free_fit.right_scale_information);
 }
 
 TEST(StereoMotionEstimator, JointRefinementCovarianceIsConsistent)

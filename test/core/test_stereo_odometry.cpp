@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <Eigen/Cholesky>
 
 #include <cmath>
@@ -110,6 +112,52 @@ TEST(StereoOdometry, TracksTheSyntheticDriveAccurately)
   EXPECT_LT(metric.translation_error_percent, 1.5);
   EXPECT_LT(metric.rotation_error_deg_per_m, 0.01);
   EXPECT_LT(end_error / drive().trajectory.path_length, 0.015) << "end point off by " << end_error << " m";
+}
+
+TEST(StereoOdometry, LearnsTheScaleOfARightCameraWithAnotherFocalLength)
+{
+  // The drive's right images stretched about cx by 0.42 % (a right camera whose focal length is
+  // that much longer: 1 px at the left image border, u = 0, of this 480 px wide crop). Every frame
+  // pair then turns wrongly (the depths of the two image sides are biased in opposite directions);
+  // the learnt right-image scale finds the stretch and removes most of the error it adds.
+  // Measured when the test was written: learnt 0.88 px, heading at the end 0.19 deg off against
+  // 0.44 deg without learning and 0.11 deg on the drive as rendered.
+  const Drive& d = drive();
+  const double stretch_px = 1.0;
+  const double cx = d.options.camera.cx;
+  const double factor = 1.0 + stretch_px / cx;
+  const cv::Mat stretch = (cv::Mat_<double>(2, 3) << factor, 0.0, cx - factor * cx, 0.0, 1.0, 0.0);
+  std::vector<cv::Mat> stretched(d.right.size());
+  for (std::size_t i = 0; i < d.right.size(); ++i)
+    cv::warpAffine(d.right[i], stretched[i], stretch, d.right[i].size(), cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+
+  const auto run = [&](bool learn, const std::vector<cv::Mat>& right) {
+    StereoOdometryParams params;
+    params.estimator.estimate_right_scale = learn;
+    StereoOdometry odometry(d.options.camera, params);
+    std::vector<FrameResult> results;
+    for (std::size_t i = 0; i < d.left.size(); ++i)
+      results.push_back(odometry.process(d.left[i], right[i], d.stamp(static_cast<int>(i))));
+    return results;
+  };
+  const auto heading_error = [&](const std::vector<FrameResult>& results) {
+    return rotationDistanceDeg(results.back().pose, d.ground_truth.back());
+  };
+  const std::vector<FrameResult> learnt = run(true, stretched);
+  const std::vector<FrameResult> calibrated = run(false, stretched);
+  for (std::size_t i = 1; i < learnt.size(); ++i)
+    ASSERT_EQ(learnt[i].status, TrackingStatus::Ok) << "frame " << i << ": " << learnt[i].reason;
+  // The drive as rendered, for the error the stretch adds.
+  const std::vector<FrameResult>& plain = referenceRun();
+  std::cout << "right image stretched by " << stretch_px << " px at u = 0: learnt " << learnt.back().right_scale_px
+            << " px; rotation at the end " << heading_error(learnt) << " deg off, without learning "
+            << heading_error(calibrated) << " deg (not stretched: " << heading_error(plain) << " deg)\n";
+  EXPECT_NEAR(learnt.back().right_scale_px, stretch_px, 0.2);
+  EXPECT_LT(heading_error(learnt) - heading_error(plain), 0.5 * (heading_error(calibrated) - heading_error(plain)));
+
+  // On the drive as rendered the learnt value stays within the deadband: nothing is applied.
+  for (std::size_t i = 0; i < plain.size(); ++i)
+    EXPECT_LT(std::abs(plain[i].right_scale_px), StereoOdometryParams().odometry.right_scale_deadband_px) << "frame " << i;
 }
 
 TEST(StereoOdometry, CovariancesAreFiniteSymmetricPositiveDefinite)

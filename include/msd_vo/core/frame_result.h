@@ -95,6 +95,9 @@ struct FrameResult
 
   bool reference_changed = false;  ///< this frame became the reference frame for the next ones
   double disparity_offset_px = 0.0;  ///< disparity offset of the rectified pair learnt so far [px]
+  /// Right-image scale correction learnt so far [px at u = 0] (estimator/estimate_right_scale;
+  /// applied beyond odometry/right_scale_deadband_px).
+  double right_scale_px = 0.0;
   /// Brightness of the current left image over the reference keyframe's: the median ratio of the
   /// matched patches' mean grey levels, a gain (exposure step) between the two; 1 when no match
   /// measured it. Refinements across a change of refinement/gain_change_threshold or more use

@@ -58,6 +58,15 @@ struct EstimatorParams
   /// camera moves through points at several depths; the caller accumulates it over frames (see
   /// StereoOdometry) and passes that as a prior.
   bool estimate_disparity_offset = true;
+  /// With estimate_disparity_offset: also estimate a scale error of the right image about the
+  /// principal point, as a left/right focal length ratio off by k / cx gives (k [px]: how far it
+  /// moves a right u at the image's left border, u = 0; a correction moves every right u by
+  /// k (u - cx) / cx). It biases the depth of the points on either image side in opposite
+  /// directions, and so the rotation about the vertical axis of every frame pair. Observable like
+  /// the offset; the refinement is solved once more with it as an unknown and reports it
+  /// (MotionEstimate::right_scale_px), while the motion keeps the correction the observations
+  /// carry: the caller accumulates the scale and applies it (see StereoOdometry).
+  bool estimate_right_scale = true;
   /// Calibration factor multiplying the covariance at a residual of 0.2 px [-], > 0. The normal
   /// equations assume independent pixel errors; real matches share errors (calibration,
   /// refinement, the disparity offset) that do not average out over a hundred inliers. 20 was
@@ -99,6 +108,14 @@ struct StereoCorrespondence
   Eigen::Vector2d ref_right = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
+/// @brief What earlier frames know of the right image's scale correction (estimate_right_scale),
+/// relative to the correction already applied to the observations.
+struct RightScalePrior
+{
+  double mean_px = 0.0;      ///< the correction the earlier frames expect on top of the applied one [px]
+  double information = 0.0;  ///< how well they know it [1/px^2]; 0: no prior
+};
+
 /// @brief Outcome of StereoMotionEstimator::estimate().
 enum class EstimateStatus
 {
@@ -135,6 +152,12 @@ struct MotionEstimate
   double disparity_offset_px = 0.0;
   /// Information of disparity_offset_px from this frame's data alone [1/px^2]; 0 when not estimated.
   double disparity_offset_information = 0.0;
+  /// Right-image scale correction estimated on this frame (estimate_right_scale) [px at u = 0]:
+  /// the right u observations fit best moved by minus this times (u - cx) / cx; it includes the
+  /// prior (RightScalePrior). 0 when not estimated.
+  double right_scale_px = 0.0;
+  /// Information of right_scale_px from this frame's data alone [1/px^2]; 0 when not estimated.
+  double right_scale_information = 0.0;
   /// The largest share of the motion's information along any direction that one inlier gives
   /// (see EstimatorParams::max_point_information_share) [0, 1]; 0 when not reached.
   double largest_point_share = 0.0;
@@ -214,10 +237,12 @@ public:
    * @param offset_prior_information with estimate_disparity_offset: how well earlier frames already
    *        know the disparity offset [1/px^2]; the observations are expected to be corrected by that
    *        estimate, so the prior pulls this frame's correction towards 0 (0 = no prior)
+   * @param scale_prior with estimate_right_scale: the prior of this frame's right-image scale correction
    * @return the motion, its covariance and statistics; never throws, never contains NaN
    */
   MotionEstimate estimate(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                          const Eigen::Isometry3d& prior, double offset_prior_information = 0.0);
+                          const Eigen::Isometry3d& prior, double offset_prior_information = 0.0,
+                          const RightScalePrior& scale_prior = RightScalePrior());
 
   /**
    * @brief Stereo reprojection residual of one correspondence and its Jacobian.
@@ -304,22 +329,33 @@ private:
   static double largestPointShare(const PointBlocks& blocks, const Eigen::Matrix<double, 6, 6>& total, int* point);
   /// c * s^2 of the class comment (calibratedResidualVariance() with this estimator's floor and calibration).
   double covarianceFactor(double squared_error, double dof) const;
-  using Matrix7d = Eigen::Matrix<double, 7, 7>;
-  using Vector7d = Eigen::Matrix<double, 7, 1>;
   struct JointSolution
   {
     Eigen::Isometry3d cur_from_ref = Eigen::Isometry3d::Identity();  ///< in: the start; out: the solution
     Eigen::Matrix<double, 6, 6> information;  ///< motion block of the normal equations, points (and offset) eliminated
     double offset = 0.0;                      ///< disparity offset correction [px]
     double offset_information = 0.0;          ///< of offset, this frame only [1/px^2]
+    double scale = 0.0;                       ///< right-image scale correction [px at u = 0]
+    double scale_information = 0.0;           ///< of scale, this frame only [1/px^2]
     double squared_error = 0.0;               ///< sum of the eight squared residuals of every point [px^2]
     double dof = 0.0;                         ///< residuals minus unknowns
     int iterations = 0;
   };
   /// Two-frame bundle adjustment of the motion, the inlier points and (optionally) the disparity
-  /// offset (joint_refinement). False when it cannot run or does not converge.
+  /// offset (joint_refinement), then (estimate_right_scale) the same with the right-image scale
+  /// as an unknown too, for its scale and scale_information only. False when the first cannot
+  /// run or does not converge.
   bool refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                     const std::vector<int>& inliers, double offset_prior_information, JointSolution* solution);
+                     const std::vector<int>& inliers, double offset_prior_information,
+                     const RightScalePrior& scale_prior, JointSolution* solution);
+  /// refineJointly() with G global parameters: the motion and the offset (7), and the scale (8);
+  /// @p one_step: stop after the first Gauss-Newton step (its solution and information).
+  template <int G>
+  bool refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
+                         const std::vector<int>& inliers, double offset_prior_information,
+                         const RightScalePrior& scale_prior, JointSolution* solution,
+                         std::vector<Eigen::Matrix<double, G, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, G, 3>>>& joint_cross,
+                         bool one_step);
 
   EstimatorParams params_;
   std::mt19937 rng_;
@@ -331,6 +367,7 @@ private:
   /// Per point of refineJointly(): inverse point block, point-motion block and point gradient.
   std::vector<Eigen::Matrix3d, Eigen::aligned_allocator<Eigen::Matrix3d>> joint_point_inverse_;
   std::vector<Eigen::Matrix<double, 7, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, 7, 3>>> joint_cross_;
+  std::vector<Eigen::Matrix<double, 8, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, 8, 3>>> joint_cross_scale_;
   std::vector<Eigen::Vector3d> joint_point_gradient_;
 };
 

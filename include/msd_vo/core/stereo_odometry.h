@@ -46,6 +46,19 @@ struct OdometryParams
   /// Bound on the accumulated information of the learnt offset [1/px^2]: the larger, the longer its
   /// memory (a frame of KITTI-like driving adds a few hundred).
   double disparity_offset_max_information = 3e3;
+  /// Right-image scale correction to start from (estimator/estimate_right_scale): every right-image
+  /// u is moved by minus this times (u - cx) / cx [px] (0: trust the calibration).
+  double right_scale_px = 0.0;
+  /// How far the true correction may be from right_scale_px [px] (1 sigma), its prior.
+  double right_scale_std_px = 0.1;
+  /// Bound on the accumulated information of the learnt correction [1/px^2] (a KITTI frame adds
+  /// about 500): a long memory, because every frame pair's rotation depends on it.
+  double right_scale_max_information = 1e5;
+  /// The learnt correction is applied only by what its size exceeds this by [px], >= 0. With a
+  /// calibration that is right the learnt value wanders by a few hundredths of a pixel, and each
+  /// of them turns every frame pair a little (0.013 deg per px and pair on KITTI); a real error
+  /// (0.3-0.8 px on the KITTI clips) passes it.
+  double right_scale_deadband_px = 0.1;
 
   /// @return empty when consistent, otherwise what to change.
   std::string validate() const;
@@ -224,6 +237,8 @@ private:
   std::string gyro_last_rejection_;
   double disparity_offset_ = 0.0;              // learnt shift of the right image's u [px]
   double disparity_offset_information_ = 0.0;  // [1/px^2]
+  double right_scale_ = 0.0;                   // learnt right-image scale correction [px at u = 0]
+  double right_scale_information_ = 0.0;       // [1/px^2]
 
   // Per-frame buffers, reused.
   std::vector<QuadMatch> quads_;
@@ -234,6 +249,7 @@ private:
   std::vector<std::pair<int, int>> correspondence_keypoints_;  // (left_ref, left_cur) keypoint of each correspondence
   std::vector<int> correspondence_right_;                      // right_cur keypoint of each correspondence
   double correspondence_offset_ = 0.0;                         // disparity offset removed from their right u [px]
+  double correspondence_scale_ = 0.0;                          // right-image scale correction applied to them [px]
   // Brightness of the reference left, reference right and current right image over the current
   // left one (median ratio of the matched patches' mean grey levels), 1 when unmeasured.
   double brightness_ratio_[3] = { 1.0, 1.0, 1.0 };
