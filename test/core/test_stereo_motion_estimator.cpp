@@ -546,17 +546,30 @@ TEST(StereoMotionEstimator, JointRefinementFindsTheDisparityOffset)
   EXPECT_GT(translationError(fixed.cur_from_ref, truth), 1e-3);
 }
 
+/// The prior tests' data: 150 points with 0.2 px noise, neither offset nor scale, a random motion
+/// drawn from @p seed.
+std::vector<StereoCorrespondence> cleanTwoViewScene(unsigned seed)
+{
+  std::mt19937 rng(seed);
+  const Eigen::Isometry3d truth = randomMotion(rng, 1.5, 2.0 * kDeg);
+  return makeTwoViewScene(rng, kittiCamera(), truth, 150, 0.2, 0.0);
+}
+
+/// The prior tests' estimator: a 2 px inlier bound, the rest the defaults.
+StereoMotionEstimator priorTestEstimator()
+{
+  EstimatorParams params;
+  params.inlier_threshold_px = 2.0;
+  return StereoMotionEstimator(params);
+}
+
 TEST(StereoMotionEstimator, JointRefinementPriorHoldsTheOffset)
 {
   // A strong prior (information 1e8 / px^2) keeps the correction at 0 on data without an offset
   // and pulls it towards 0 on data with one.
   const StereoCamera camera = kittiCamera();
-  std::mt19937 rng(22);
-  const Eigen::Isometry3d truth = randomMotion(rng, 1.5, 2.0 * kDeg);
-  EstimatorParams params;
-  params.inlier_threshold_px = 2.0;
-  StereoMotionEstimator estimator(params);
-  const std::vector<StereoCorrespondence> clean = makeTwoViewScene(rng, camera, truth, 150, 0.2, 0.0);
+  StereoMotionEstimator estimator = priorTestEstimator();
+  const std::vector<StereoCorrespondence> clean = cleanTwoViewScene(22);
   const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0);
   const MotionEstimate held = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 1e8);
   ASSERT_EQ(free_fit.status, EstimateStatus::Ok) << free_fit.reason;
@@ -624,12 +637,8 @@ TEST(StereoMotionEstimator, RightScalePriorHoldsTheCorrectionAtItsMean)
   // A strong prior holds the correction at the prior's mean (what the earlier frames expect on top
   // of the correction applied); its information is not counted as this frame's.
   const StereoCamera camera = kittiCamera();
-  std::mt19937 rng(24);
-  const Eigen::Isometry3d truth = randomMotion(rng, 1.5, 2.0 * kDeg);
-  EstimatorParams params;
-  params.inlier_threshold_px = 2.0;
-  StereoMotionEstimator estimator(params);
-  const std::vector<StereoCorrespondence> clean = makeTwoViewScene(rng, camera, truth, 150, 0.2, 0.0, 0.0);
+  StereoMotionEstimator estimator = priorTestEstimator();
+  const std::vector<StereoCorrespondence> clean = cleanTwoViewScene(24);
   const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0);
   const MotionEstimate held =
       estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0, RightScalePrior{ 0.3, 1e8 });
