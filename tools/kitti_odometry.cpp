@@ -154,8 +154,9 @@ void printPredictionCheck(const std::vector<Eigen::Isometry3d>& truth, const std
 
 /// The covariance check: NEES of the frame-to-frame motions against the ground truth, also
 /// against the ground truth moved to the image times when it was time-quantised, and on the two
-/// halves of the sequence.
-void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vector<std::size_t>& used,
+/// halves of the sequence. @p truth: poses.txt at the frames used (@p used, indices into @p sequence).
+void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vector<Eigen::Isometry3d>& truth,
+                          const std::vector<std::size_t>& used,
                           const std::vector<Eigen::Isometry3d>& motions,
                           const std::vector<msd_vo::Covariance6d>& covariances, const std::vector<bool>& tracked)
 {
@@ -172,7 +173,7 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
   };
   std::cout << std::setprecision(3)
             << "covariance check (frame-to-frame motion error vs ground truth, NEES with 6 dof, ideal 6):\n";
-  line("against poses.txt", msd_vo::computeMotionNees(framesOf(sequence.groundTruth(), used), motions, covariances, tracked));
+  line("against poses.txt", msd_vo::computeMotionNees(truth, motions, covariances, tracked));
   // Re-timed over every frame of the sequence (the quantisation is found from all of them), then
   // taken at the frames used.
   msd_vo::RetimedGroundTruth retimed =
@@ -186,14 +187,14 @@ void printCovarianceCheck(const msd_vo::KittiSequence& sequence, const std::vect
     line("against the re-timed ground truth", msd_vo::computeMotionNees(retimed.poses, motions, covariances, tracked));
   }
   // The halves, against the better of the two, for fitting a calibration on one and checking it on the other.
-  const std::vector<Eigen::Isometry3d> truth = retimed.applied ? retimed.poses : framesOf(sequence.groundTruth(), used);
+  const std::vector<Eigen::Isometry3d>& better = retimed.applied ? retimed.poses : truth;
   const std::size_t half = tracked.size() / 2;
   std::vector<bool> first(tracked.size(), false);
   std::vector<bool> second(tracked.size(), false);
   for (std::size_t i = 0; i < tracked.size(); ++i)
     (i < half ? first : second)[i] = tracked[i];
-  line("  first half", msd_vo::computeMotionNees(truth, motions, covariances, first));
-  line("  second half", msd_vo::computeMotionNees(truth, motions, covariances, second));
+  line("  first half", msd_vo::computeMotionNees(better, motions, covariances, first));
+  line("  second half", msd_vo::computeMotionNees(better, motions, covariances, second));
 }
 
 }  // namespace
@@ -329,8 +330,7 @@ static int run(int argc, char** argv)
          i += frame_step.value)
       used.push_back(i);
     const std::size_t frames = used.size();
-    const bool all_frames_used = frame_step.value == 1 ? frames == sequence.size()
-                                                       : frames == (sequence.size() + frame_step.value - 1) / frame_step.value;
+    const bool all_frames_used = frames == (sequence.size() + frame_step.value - 1) / frame_step.value;
     msd_vo::StereoOdometry odometry(sequence.camera(), params);
 
     // The gyro: all samples read first, handed to the odometry as the frames come (those up to
@@ -499,7 +499,7 @@ static int run(int argc, char** argv)
         std::cout << ", ATE RMSE " << ate.translation.rmse << " m\n";
       }
       printPredictionCheck(truth, predicted, prediction_sources);
-      printCovarianceCheck(sequence, used, motions, covariances, tracked);
+      printCovarianceCheck(sequence, truth, used, motions, covariances, tracked);
     }
   }
   catch (const Interrupted& interrupted)

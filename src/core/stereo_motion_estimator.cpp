@@ -558,19 +558,26 @@ bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorresponde
 // with the Schur complement (each point couples only to itself and the global parameters): per
 // iteration O(n) small blocks and one G x G solve. The offset is the 7th global parameter: it shifts
 // every right-image u prediction; without estimate_disparity_offset it stays 0 and only the 6x6
-// motion block is solved. With estimate_right_scale (G = 8) the 8th is the right image's scale
-// about cx (estimate_right_scale): the correction k moves a right u by k (u - cx) / cx.
+// motion block is solved. With G = 8 the 8th is the right image's scale about cx
+// (estimate_right_scale): the correction k moves a right u by k (u - cx) / cx. That solve is one
+// Gauss-Newton step from the G = 7 solution (its motion, offset and refined points), for the
+// scale and its information only.
 template <int G>
 bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
                                               const std::vector<int>& inliers, double offset_prior_information,
-                                              const RightScalePrior& scale_prior, JointSolution* solution,
-                                              std::vector<Eigen::Matrix<double, G, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, G, 3>>>& joint_cross,
-                                              bool one_step)
+                                              const RightScalePrior& scale_prior, JointSolution* solution)
 {
   static_assert(G == 7 || G == 8, "the motion, the offset and optionally the right image's scale");
   static_cast<void>(scale_prior);  // G == 7: unused
+  constexpr bool one_step = G == 8;
   using MatrixG = Eigen::Matrix<double, G, G>;
   using VectorG = Eigen::Matrix<double, G, 1>;
+  auto& joint_cross = [this]() -> auto& {
+    if constexpr (G == 8)
+      return joint_cross_scale_;
+    else
+      return joint_cross_;
+  }();
   const int n = static_cast<int>(inliers.size());
   solution->iterations = 0;
   if (n < 3)
@@ -704,34 +711,25 @@ bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const 
     solution->iterations = it + 1;
     if (one_step || delta.norm() < params_.convergence_step)
     {
-      // The motion's information with the offset (and the scale) marginalised out, and their own
-      // information from this frame alone (priors removed).
+      // The motion's information with the offset marginalised out, and the offset's own (G = 8:
+      // only the scale's) information from this frame alone (priors removed).
       solution->scale_information = 0.0;
       if (with_offset)
       {
         if constexpr (G == 8)
         {
-          // The motion is known better thanks to the priors: marginalise with them.
-          const Eigen::Matrix2d globals = schur.template bottomRightCorner<2, 2>();
-          solution->information = schur.template topLeftCorner<6, 6>() - schur.template topRightCorner<6, 2>() *
-                                                                             globals.inverse() *
-                                                                             schur.template bottomLeftCorner<2, 6>();
+          // The scale's, with the motion and the offset marginalised out.
           schur(6, 6) -= offset_prior_information * variance;
           schur(7, 7) -= scale_prior.information * variance;
           const Eigen::Matrix<double, 6, 2> coupling = schur.template topRightCorner<6, 2>();
           Eigen::LLT<Matrix6d> motion_block;
-          double offset_marginal = 0.0;
           double scale_marginal = 0.0;
           if (factorise(schur.template topLeftCorner<6, 6>(), &motion_block))
           {
-            // Each with the motion and the other one marginalised out.
             const Eigen::Matrix2d b = schur.template bottomRightCorner<2, 2>() - coupling.transpose() * motion_block.solve(coupling);
-            if (b(1, 1) > 0.0)
-              offset_marginal = b(0, 0) - b(0, 1) * b(1, 0) / b(1, 1);
             if (b(0, 0) > 0.0)
               scale_marginal = b(1, 1) - b(0, 1) * b(1, 0) / b(0, 0);
           }
-          solution->offset_information = std::max(0.0, offset_marginal) / variance;
           solution->scale_information = std::max(0.0, scale_marginal) / variance;
         }
         else
@@ -770,21 +768,17 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
 {
   // The motion with the scale correction the observations carry (what the caller applies), so that
   // a correction the caller does not apply does not enter the motion either ...
-  if (!refineJointlyWith<7>(camera, data, inliers, offset_prior_information, scale_prior, solution, joint_cross_,
-                            false))
+  if (!refineJointlyWith<7>(camera, data, inliers, offset_prior_information, scale_prior, solution))
     return false;
-  solution->scale = 0.0;
-  solution->scale_information = 0.0;
   if (!params_.estimate_disparity_offset || !params_.estimate_right_scale)
-    return true;
+    return true;  // solution->scale and scale_information are 0
   // ... and the scale, for the caller to learn, from the same data with it as an unknown too: one
-  // Gauss-Newton step from that solution (its motion, offset and refined points; the scale enters
-  // the residuals linearly), of which only the scale and its information are used.
+  // Gauss-Newton step from that solution (the scale enters the residuals linearly), of which only
+  // the scale and its information are used.
   JointSolution with_scale;
   with_scale.cur_from_ref = solution->cur_from_ref;
   with_scale.offset = solution->offset;
-  if (refineJointlyWith<8>(camera, data, inliers, offset_prior_information, scale_prior, &with_scale,
-                           joint_cross_scale_, true))
+  if (refineJointlyWith<8>(camera, data, inliers, offset_prior_information, scale_prior, &with_scale))
   {
     solution->scale = with_scale.scale;
     solution->scale_information = with_scale.scale_information;

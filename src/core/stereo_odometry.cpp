@@ -118,18 +118,18 @@ std::string OdometryParams::validate() const
       .inRange("odometry/right_scale_deadband_px", right_scale_deadband_px, 0.0, 5.0);
   if (!check.ok())
     return check.message();
-  const double prior_information = 1.0 / (disparity_offset_std_px * disparity_offset_std_px);
-  check.rule(std::isfinite(disparity_offset_max_information) && disparity_offset_max_information >= prior_information &&
-                 disparity_offset_max_information <= 1e12,
-             "odometry/disparity_offset_max_information", disparity_offset_max_information,
-             "must be in [1 / odometry/disparity_offset_std_px^2 = " + ParameterCheck::text(prior_information) +
-                 ", 1e12]");
-  const double scale_prior_information = 1.0 / (right_scale_std_px * right_scale_std_px);
-  check.rule(std::isfinite(right_scale_max_information) && right_scale_max_information >= scale_prior_information &&
-                 right_scale_max_information <= 1e12,
-             "odometry/right_scale_max_information", right_scale_max_information,
-             "must be in [1 / odometry/right_scale_std_px^2 = " + ParameterCheck::text(scale_prior_information) +
-                 ", 1e12]");
+  // A learnt value's information bound is at least its prior's.
+  const auto check_bound = [&check](const char* name, double max_information, const std::string& std_name,
+                                    double std_px) {
+    const double prior_information = 1.0 / (std_px * std_px);
+    check.rule(std::isfinite(max_information) && max_information >= prior_information && max_information <= 1e12,
+               name, max_information,
+               "must be in [1 / " + std_name + "^2 = " + ParameterCheck::text(prior_information) + ", 1e12]");
+  };
+  check_bound("odometry/disparity_offset_max_information", disparity_offset_max_information,
+              "odometry/disparity_offset_std_px", disparity_offset_std_px);
+  check_bound("odometry/right_scale_max_information", right_scale_max_information, "odometry/right_scale_std_px",
+              right_scale_std_px);
   return check.message();
 }
 
@@ -584,6 +584,8 @@ void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen
       predicted[i] = pl;
       continue;
     }
+    // Written out rather than scaleCorrected(): without a scale the arithmetic stays that of
+    // before the scale existed (float difference first), bit for bit.
     const float pr = right[reference_->stereo[i].right].pt.x;
     const double disparity = pl.x - pr + disparity_offset_ +
                              (scale == 0.0 ? 0.0 : scale * (pr - disparity_offset_ - camera_.cx) / camera_.cx);

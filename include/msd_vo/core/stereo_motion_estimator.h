@@ -348,14 +348,12 @@ private:
   bool refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
                      const std::vector<int>& inliers, double offset_prior_information,
                      const RightScalePrior& scale_prior, JointSolution* solution);
-  /// refineJointly() with G global parameters: the motion and the offset (7), and the scale (8);
-  /// @p one_step: stop after the first Gauss-Newton step (its solution and information).
+  /// refineJointly() with G global parameters: the motion and the offset (7, solved to
+  /// convergence), and the scale (8, one step from the 7's solution: scale and scale_information).
   template <int G>
   bool refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
                          const std::vector<int>& inliers, double offset_prior_information,
-                         const RightScalePrior& scale_prior, JointSolution* solution,
-                         std::vector<Eigen::Matrix<double, G, 3>, Eigen::aligned_allocator<Eigen::Matrix<double, G, 3>>>& joint_cross,
-                         bool one_step);
+                         const RightScalePrior& scale_prior, JointSolution* solution);
 
   EstimatorParams params_;
   std::mt19937 rng_;
