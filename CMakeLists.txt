@@ -444,6 +444,7 @@ if(CATKIN_ENABLE_TESTING)
   # runs the kitti_odometry program on a sequence written by make_synthetic_sequence
   catkin_add_gtest(test_kitti_odometry test/tools/test_kitti_odometry.cpp)
   add_dependencies(test_kitti_odometry kitti_odometry make_synthetic_sequence)
+  target_link_libraries(test_kitti_odometry msd_vo_dataset)  # kittiImageName
   target_compile_definitions(test_kitti_odometry PRIVATE
     MSD_VO_KITTI_ODOMETRY="$<TARGET_FILE:kitti_odometry>"
     MSD_VO_MAKE_SYNTHETIC_SEQUENCE="$<TARGET_FILE:make_synthetic_sequence>")

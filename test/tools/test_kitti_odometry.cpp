@@ -3,13 +3,14 @@
 
 #include "program_test.h"
 
+#include "msd_vo/dataset/kitti_sequence.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -29,14 +30,6 @@ using msd_vo::test::lines;
 using msd_vo::test::ProgramRun;
 using msd_vo::test::quoted;
 using msd_vo::test::readText;
-
-/// The KITTI name of frame @p index's image ("000012.png").
-std::string frameFile(std::size_t index)
-{
-  std::ostringstream name;
-  name << std::setw(6) << std::setfill('0') << index << ".png";
-  return name.str();
-}
 
 class KittiOdometryProgram : public msd_vo::test::SyntheticSequenceTest
 {
@@ -229,9 +222,10 @@ void writeEveryNthFrame(const std::string& sequence, std::size_t step, const std
     for (std::size_t i = 0; i < all.size(); i += step)
       out << all[i] << "\n";
   }
-  for (std::size_t i = 0, j = 0; fs::exists(fs::path(sequence) / "image_0" / frameFile(i)); i += step, ++j)
+  for (std::size_t i = 0, j = 0; fs::exists(fs::path(sequence) / "image_0" / msd_vo::kittiImageName(i)); i += step, ++j)
     for (const char* images : { "image_0", "image_1" })
-      fs::create_symlink(fs::path(sequence) / images / frameFile(i), fs::path(folder) / images / frameFile(j));
+      fs::create_symlink(fs::path(sequence) / images / msd_vo::kittiImageName(i),
+                         fs::path(folder) / images / msd_vo::kittiImageName(j));
 }
 
 TEST_F(KittiOdometryProgram, FrameStepIsTheSequenceWithEveryNthFrame)
