@@ -32,7 +32,10 @@ const char* const kUsage =
     "    segment covers; the figure divided by the nominal length, as the devkit does, is\n"
     "    printed too: 3-5 % higher on a short clip), also per segment length;\n"
     "  - ATE: RMSE/mean/median/max of position differences after aligning the estimate;\n"
-    "  - RPE over consecutive frames and over a path distance (pairs picked as evo does).\n"
+    "  - RPE over consecutive frames and over a path distance (pairs picked as evo does);\n"
+    "  - the direction of travel, the ground truth's minus the estimate's as the camera sees it\n"
+    "    (lateral, vertical; pairs of frames 1 m apart): a constant offset is an angle between\n"
+    "    the camera and the frame the ground truth gives for it (a GPS/INS-to-camera calibration).\n"
     "With only GT_POSES it prints the frame count and path length (and plots with --plot).\n"
     "\n"
     "Options";

@@ -120,6 +120,23 @@ std::vector<Eigen::Isometry3d> framesOf(const std::vector<Eigen::Isometry3d>& po
   return selected;
 }
 
+// The direction of travel against poses.txt: a constant offset is a camera-to-ground-truth angle
+// (evaluate_odometry prints the same with its explanation).
+void printTravelDirection(const msd_vo::TravelDirectionOffset& direction)
+{
+  if (direction.pairs < 2)
+    return;
+  const auto standardError = [&](const msd_vo::ErrorStatistics& s) {
+    return s.std_dev / std::sqrt(static_cast<double>(direction.pairs));
+  };
+  std::cout << std::defaultfloat << "direction of travel, poses.txt minus estimate (" << direction.pairs
+            << " frame pairs " << direction.pair_distance << " m apart; + is right, down): " << std::fixed
+            << std::setprecision(3) << "lateral " << direction.lateral.mean << " +- "
+            << standardError(direction.lateral) << " deg, vertical " << direction.vertical.mean << " +- "
+            << standardError(direction.vertical) << " deg\n"
+            << std::defaultfloat;
+}
+
 /// How far the motion prediction (the centre of the search window, the start of the estimate) was
 /// from the true motion, per source.
 void printPredictionCheck(const std::vector<Eigen::Isometry3d>& truth, const std::vector<Eigen::Isometry3d>& predicted,
@@ -497,6 +514,7 @@ static int run(int argc, char** argv)
                     << metric.translation_error_percent_nominal << " %, " << metric.rotation_error_deg_per_m_nominal
                     << " deg/m)";
         std::cout << ", ATE RMSE " << ate.translation.rmse << " m\n";
+        printTravelDirection(msd_vo::computeTravelDirectionOffset(truth, poses));
       }
       printPredictionCheck(truth, predicted, prediction_sources);
       printCovarianceCheck(sequence, truth, used, motions, covariances, tracked);

@@ -176,6 +176,30 @@ std::string describePairs(const RpeResult& rpe)
   return out.str();
 }
 
+// "-0.186 +- 0.016 deg (sd 0.117": the mean with its standard error.
+std::string meanWithError(const ErrorStatistics& stats)
+{
+  const double standard_error = stats.std_dev / std::sqrt(static_cast<double>(stats.count));
+  return fixed(stats.mean, 3) + " +- " + fixed(standard_error, 3) + " deg (sd " + fixed(stats.std_dev, 3);
+}
+
+std::string formatTravelDirection(const TravelDirectionOffset& direction)
+{
+  std::ostringstream out;
+  out << "\nDirection of travel, ground truth minus estimate (" << direction.pairs << " frame pairs "
+      << direction.pair_distance << " m apart on the ground truth)\n";
+  if (direction.pairs == 0)
+  {
+    out << "  n/a: the ground truth moves too little for a pair\n";
+    return out.str();
+  }
+  out << "  lateral  " << meanWithError(direction.lateral) << "; +: the ground truth heads further right)\n";
+  out << "  vertical " << meanWithError(direction.vertical) << "; +: the ground truth heads further down)\n";
+  out << "  (a constant offset is an angle between the camera and the frame the ground truth gives for it,\n"
+         "   e.g. its GPS/INS-to-camera calibration; it adds to t_err in proportion to the length)\n";
+  return out.str();
+}
+
 void writeStatistics(JsonWriter& json, const ErrorStatistics& stats, const std::string& unit)
 {
   json.field("count", stats.count);
@@ -225,6 +249,7 @@ EvaluationReport evaluateTrajectory(const std::vector<Eigen::Isometry3d>& ground
   distance.unit = DeltaUnit::Meters;
   distance.pairs_from_reference = params.rpe_pairs_from_reference;
   report.rpe_distance = computeRpe(ground_truth, estimate, distance);
+  report.travel_direction = computeTravelDirectionOffset(ground_truth, estimate);
   return report;
 }
 
@@ -307,6 +332,7 @@ std::string formatReportText(const EvaluationReport& report)
     out << "  rotation    rmse " << fixed(rpe->rotation.rmse, 4) << " deg   mean " << fixed(rpe->rotation.mean, 4)
         << " deg   max " << fixed(rpe->rotation.max, 4) << " deg\n";
   }
+  out << formatTravelDirection(report.travel_direction);
   return out.str();
 }
 
@@ -353,6 +379,18 @@ std::string formatReportJson(const EvaluationReport& report)
 
     writeRpe(json, "rpe_per_frame", report.rpe_per_frame);
     writeRpe(json, "rpe_distance", report.rpe_distance);
+
+    const TravelDirectionOffset& direction = report.travel_direction;
+    json.beginObject("travel_direction");
+    json.field("pair_distance_m", direction.pair_distance);
+    json.field("pairs", direction.pairs);
+    json.beginObject("lateral");
+    writeStatistics(json, direction.lateral, "deg");
+    json.endObject();
+    json.beginObject("vertical");
+    writeStatistics(json, direction.vertical, "deg");
+    json.endObject();
+    json.endObject();
   }
   json.endObject();
   return json.str();

@@ -194,4 +194,31 @@ RpeResult computeRpe(const std::vector<Eigen::Isometry3d>& ground_truth,
   return result;
 }
 
+TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isometry3d>& ground_truth,
+                                                   const std::vector<Eigen::Isometry3d>& estimate,
+                                                   double pair_distance)
+{
+  checkTrajectoryPair(ground_truth, estimate);
+  TravelDirectionOffset result;
+  result.pair_distance = pair_distance;
+  const auto azimuth = [](const Eigen::Vector3d& t) { return std::atan2(t.x(), t.z()); };
+  const auto elevation = [](const Eigen::Vector3d& t) { return std::atan2(t.y(), std::hypot(t.x(), t.z())); };
+  std::vector<double> lateral;
+  std::vector<double> vertical;
+  for (const auto& pair : relativePosePairs(ground_truth, pair_distance, DeltaUnit::Meters))
+  {
+    const Eigen::Vector3d gt = relativePose(ground_truth[pair.first], ground_truth[pair.second]).translation();
+    const Eigen::Vector3d est = relativePose(estimate[pair.first], estimate[pair.second]).translation();
+    if (!(est.norm() > 0.0))
+      continue;  // no direction to compare (a lost frame held at the previous pose)
+    // remainder() wraps to [-pi, pi]: a drive straight backwards gives azimuths near +-pi
+    lateral.push_back(kRadToDeg * std::remainder(azimuth(gt) - azimuth(est), 2.0 * M_PI));
+    vertical.push_back(kRadToDeg * (elevation(gt) - elevation(est)));
+  }
+  result.pairs = lateral.size();
+  result.lateral = computeStatistics(lateral);
+  result.vertical = computeStatistics(vertical);
+  return result;
+}
+
 }  // namespace msd_vo

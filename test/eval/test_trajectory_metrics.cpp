@@ -320,6 +320,73 @@ TEST(TrajectoryError, AlignmentNamesRoundTrip)
   EXPECT_THROW(parseAlignment("SE3x"), std::runtime_error);
 }
 
+// The ground truth of a camera frame turned by @p turn: each pose's orientation times turn^T, so
+// that every motion's translation is turned by @p turn as the ground truth sees it.
+std::vector<Eigen::Isometry3d> withTurnedCameraFrame(std::vector<Eigen::Isometry3d> poses, const Eigen::Matrix3d& turn)
+{
+  for (Eigen::Isometry3d& pose : poses)
+    pose.linear() = pose.linear() * turn.transpose();
+  return poses;
+}
+
+TEST(TravelDirection, IdenticalTrajectoriesHaveNoOffset)
+{
+  const std::vector<Eigen::Isometry3d> poses = windingTrajectory(40);
+  const TravelDirectionOffset direction = computeTravelDirectionOffset(poses, poses);
+  EXPECT_EQ(direction.pairs, relativePosePairs(poses, 1.0, DeltaUnit::Meters).size());
+  EXPECT_EQ(direction.pairs, 38u);  // 1.5 m a frame: every frame from frame 1 on
+  EXPECT_EQ(direction.lateral.mean, 0.0);
+  EXPECT_EQ(direction.vertical.max, 0.0);
+  EXPECT_EQ(direction.vertical.min, 0.0);
+}
+
+TEST(TravelDirection, ATurnedCameraFrameIsAConstantOffset)
+{
+  // Heading 0.4 deg further right: the azimuth differs by exactly that in every pair.
+  const std::vector<Eigen::Isometry3d> estimate = windingTrajectory(60);
+  const TravelDirectionOffset right = computeTravelDirectionOffset(withTurnedCameraFrame(estimate, yaw(0.4 * kDegToRad)), estimate);
+  EXPECT_NEAR(right.lateral.mean, 0.4, 1e-9);
+  EXPECT_NEAR(right.lateral.std_dev, 0.0, 1e-9);
+  EXPECT_NEAR(right.vertical.mean, 0.0, 1e-6);
+
+  // Heading 0.25 deg further down (+y): a turn about -x. The drive moves 0.05 m sideways a frame
+  // at most, so the elevation differs by the angle up to that.
+  const Eigen::Matrix3d down = Eigen::AngleAxisd(-0.25 * kDegToRad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const TravelDirectionOffset lower = computeTravelDirectionOffset(withTurnedCameraFrame(estimate, down), estimate);
+  EXPECT_NEAR(lower.vertical.mean, 0.25, 1e-4);
+  EXPECT_NEAR(lower.lateral.mean, 0.0, 1e-4);
+
+  // The offset adds translational error in proportion to the length, about no rotational error.
+  const KittiMetricResult metric = computeKittiMetric(withTurnedCameraFrame(estimate, yaw(0.4 * kDegToRad)), estimate);
+  EXPECT_NEAR(metric.translation_error_percent, 100.0 * 0.4 * kDegToRad, 0.02);
+}
+
+TEST(TravelDirection, DrivingBackwardsWrapsTheAzimuth)
+{
+  // Backwards along -z: azimuths near +-180 deg; a 0.3 deg turn still reads 0.3, not -359.7.
+  std::vector<Eigen::Isometry3d> estimate = straightTrajectory(20, false);
+  for (Eigen::Isometry3d& pose : estimate)
+    pose.translation() = -pose.translation();
+  const TravelDirectionOffset direction =
+      computeTravelDirectionOffset(withTurnedCameraFrame(estimate, yaw(0.3 * kDegToRad)), estimate);
+  EXPECT_EQ(direction.pairs, 18u);
+  EXPECT_NEAR(direction.lateral.mean, 0.3, 1e-9);
+  EXPECT_NEAR(direction.lateral.max, 0.3, 1e-9);
+}
+
+TEST(TravelDirection, PairsWithoutAnEstimatedMotionOrAGroundTruthThatStandsStillGiveNoOffset)
+{
+  const std::vector<Eigen::Isometry3d> moving = straightTrajectory(10, true);
+  const std::vector<Eigen::Isometry3d> still(10, Eigen::Isometry3d::Identity());
+  const TravelDirectionOffset lost = computeTravelDirectionOffset(moving, still);
+  EXPECT_EQ(lost.pairs, 0u);
+  EXPECT_TRUE(std::isnan(lost.lateral.mean));
+  EXPECT_EQ(computeTravelDirectionOffset(still, moving).pairs, 0u);
+  EXPECT_THROW(computeTravelDirectionOffset(moving, moving, 0.0), std::runtime_error);
+  EXPECT_THROW(computeTravelDirectionOffset(moving, still, -1.0), std::runtime_error);
+  EXPECT_THROW(computeTravelDirectionOffset(moving, std::vector<Eigen::Isometry3d>(9)), std::runtime_error);
+}
+
 TEST(EvaluationReport, TextAndJsonNameTheFigures)
 {
   const std::vector<Eigen::Isometry3d> ground_truth = straightTrajectory(64, false);
@@ -327,13 +394,16 @@ TEST(EvaluationReport, TextAndJsonNameTheFigures)
       evaluateTrajectory(ground_truth, scaled(ground_truth, 1.01), EvaluationParams(), "test \"run\"");
   const std::string text = formatReportText(report);
   for (const char* expected : { "frames               64", "63.00 m", "short sequence", "t_err", " %\n",
-                                "ATE (alignment se3)", "RPE (delta 1 frame, 63 pairs)", "RPE (delta 10 m" })
+                                "ATE (alignment se3)", "RPE (delta 1 frame, 63 pairs)", "RPE (delta 10 m",
+                                "Direction of travel, ground truth minus estimate (62 frame pairs 1 m apart",
+                                "  lateral  0.000 +- 0.000 deg" })
   {
     EXPECT_NE(text.find(expected), std::string::npos) << expected << "\n" << text;
   }
   const std::string json = formatReportJson(report);
   for (const char* expected : { "\"title\": \"test \\\"run\\\"\"", "\"frames\": 64", "\"rule\": \"short_sequence\"",
-                                "\"alignment\": \"se3\"", "\"rpe_per_frame\": {", "\"translation_error_percent\": 1" })
+                                "\"alignment\": \"se3\"", "\"rpe_per_frame\": {", "\"translation_error_percent\": 1",
+                                "\"travel_direction\": {", "\"pair_distance_m\": 1" })
   {
     EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
   }
@@ -350,6 +420,8 @@ TEST(EvaluationReport, TextAndJsonNameTheFigures)
   const std::string still_json = formatReportJson(evaluateTrajectory(still, still));
   EXPECT_NE(still_json.find("\"translation_error_percent\": null"), std::string::npos) << still_json;
   EXPECT_EQ(still_json.find("nan"), std::string::npos) << still_json;
+  const std::string still_text = formatReportText(evaluateTrajectory(still, still));
+  EXPECT_NE(still_text.find("n/a: the ground truth moves too little for a pair"), std::string::npos) << still_text;
 
   const std::string gt_only = formatReportText(describeGroundTruth(ground_truth, "gt"));
   EXPECT_NE(gt_only.find("63.00 m (ground truth)"), std::string::npos) << gt_only;

@@ -4,15 +4,18 @@
 #include "program_test.h"
 
 #include "msd_vo/dataset/kitti_sequence.h"
+#include "msd_vo/dataset/pose_file.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #ifndef MSD_VO_KITTI_ODOMETRY
@@ -261,6 +264,51 @@ TEST_F(KittiOdometryProgram, FrameStepIsTheSequenceWithEveryNthFrame)
   const ProgramRun limited = run(quoted(sequence()) + " --quiet --frame-step 3 --frames 2 --output " + quoted(poses));
   ASSERT_EQ(limited.exit_code, 0) << limited.err;
   EXPECT_EQ(lines(readText(poses)).size(), 2u);
+}
+
+// The printed "direction of travel, poses.txt minus estimate (...): lateral A +- ..., vertical B
+// +- ..." as {A, B}; NaN when the line is missing.
+std::pair<double, double> travelDirection(const std::string& out)
+{
+  const std::size_t line = out.find("direction of travel, poses.txt minus estimate");
+  const std::size_t lateral = out.find("lateral ", line);
+  const std::size_t vertical = out.find("vertical ", line);
+  if (line == std::string::npos || lateral == std::string::npos || vertical == std::string::npos)
+    return { NAN, NAN };
+  return { std::stod(out.substr(lateral + 8)), std::stod(out.substr(vertical + 9)) };
+}
+
+TEST_F(KittiOdometryProgram, GroundTruthInATurnedCameraFrameShowsAsADirectionOffset)
+{
+  const ProgramRun exact = run(quoted(sequence()) + " --quiet --output " + quoted(work_ + "/poses.txt"));
+  ASSERT_EQ(exact.exit_code, 0) << exact.err;
+  const auto [lateral, vertical] = travelDirection(exact.out);
+  // The rendered drive's exact ground truth: no offset beyond the noise of 12 small frames
+  // (about 0.2 deg; 0.01-0.03 deg on the real clips' 50 frames).
+  EXPECT_LT(std::abs(lateral), 0.5) << exact.out;
+  EXPECT_LT(std::abs(vertical), 0.5) << exact.out;
+
+  // The same images with the ground truth's camera frame turned (as a GPS/INS-to-camera calibration
+  // off by that would give it) so that it heads 2 deg further right and 1 deg further down: that
+  // offset is printed, against the exact run's.
+  const std::string turned = work_ + "/turned";
+  fs::create_directories(turned);
+  for (const char* entry : { "image_0", "image_1", "calib.txt", "times.txt" })
+    fs::create_symlink(fs::path(sequence()) / entry, fs::path(turned) / entry);
+  const Eigen::Matrix3d camera_turn =
+      (Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(-1.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  std::vector<Eigen::Isometry3d> truth = msd_vo::readPoseFile(sequence() + "/poses.txt");
+  for (Eigen::Isometry3d& pose : truth)
+    pose.linear() = pose.linear() * camera_turn.transpose();
+  msd_vo::writePoseFile(turned + "/poses.txt", truth);
+  const ProgramRun r = run(quoted(turned) + " --quiet --output " + quoted(work_ + "/turned_poses.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(readText(work_ + "/turned_poses.txt"), readText(work_ + "/poses.txt"));  // same images, same run
+  const auto [turned_lateral, turned_vertical] = travelDirection(r.out);
+  EXPECT_NEAR(turned_lateral - lateral, 2.0, 0.01) << r.out;
+  EXPECT_NEAR(turned_vertical - vertical, 1.0, 0.01) << r.out;
 }
 
 TEST_F(KittiOdometryProgram, RealImagesAreTrackedAtFourTimesTheSpeed)

@@ -34,6 +34,7 @@ struct EvaluationReport
   AteResult ate;                   ///< absolute trajectory error
   RpeResult rpe_per_frame;         ///< RPE over consecutive frames (delta 1 frame)
   RpeResult rpe_distance;          ///< RPE over EvaluationParams::rpe_distance metres
+  TravelDirectionOffset travel_direction;  ///< ground truth's direction of travel against the estimate's
 };
 
 /**

@@ -30,7 +30,7 @@ std::string alignmentName(Alignment alignment);
  */
 Alignment parseAlignment(const std::string& name);
 
-/// @brief Summary statistics of a set of non-negative errors (as evo reports them).
+/// @brief Summary statistics of a set of errors (as evo reports them; signed for TravelDirectionOffset).
 struct ErrorStatistics
 {
   std::size_t count = 0;  ///< number of errors
@@ -126,6 +126,40 @@ std::vector<std::pair<std::size_t, std::size_t>> relativePosePairs(const std::ve
  */
 RpeResult computeRpe(const std::vector<Eigen::Isometry3d>& ground_truth,
                      const std::vector<Eigen::Isometry3d>& estimate, const RpeParams& params = RpeParams());
+
+/// @brief Result of computeTravelDirectionOffset(): how far the ground truth's direction of travel
+/// is turned against the estimate's, both seen from the camera.
+struct TravelDirectionOffset
+{
+  double pair_distance = 1.0;  ///< ground-truth path between the two frames of a pair [m]
+  std::size_t pairs = 0;       ///< frame pairs compared (consecutive pairs pair_distance apart)
+  /// azimuth atan2(x, z) of the ground truth's motion in the first camera of the pair minus the
+  /// estimate's [deg], wrapped to (-180, 180]; positive: the ground truth heads further right (+x)
+  ErrorStatistics lateral;
+  /// elevation atan2(y, |(x, z)|) of the ground truth's motion minus the estimate's [deg];
+  /// positive: the ground truth heads further down (+y)
+  ErrorStatistics vertical;
+};
+
+/**
+ * @brief The angle between the ground truth's and the estimate's direction of travel, per frame pair.
+ *
+ * A mean offset that stays the same over the whole drive while its standard error is small is a
+ * fixed rotation between the camera and the frame the ground truth gives for it (the GPS/INS to
+ * camera calibration, or the camera's principal point): it adds to the KITTI translational error in
+ * proportion to the segment length but no rotational error. The pairs are those of the
+ * distance-based RPE on the ground-truth path (relativePosePairs(ground_truth, pair_distance,
+ * DeltaUnit::Meters)), so short steps, whose direction is mostly noise, are joined first.
+ * A pair in which the estimate does not move at all is left out.
+ * @param ground_truth camera-to-world poses of the ground truth, one per frame [m]
+ * @param estimate camera-to-world poses of the estimate, same frames [m]
+ * @param pair_distance ground-truth path between the frames of a pair [m], > 0
+ * @return pairs 0 and NaN statistics when the ground truth moves less than 2 pair_distance
+ * @throws std::runtime_error on a pose count mismatch, fewer than 2 poses or a bad pair_distance
+ */
+TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isometry3d>& ground_truth,
+                                                   const std::vector<Eigen::Isometry3d>& estimate,
+                                                   double pair_distance = 1.0);
 
 }  // namespace msd_vo
 
