@@ -41,7 +41,7 @@ OdometryHealth::OdometryHealth(const DiagnosticsParams& params) : params_(params
 }
 
 void OdometryHealth::recordProcessed(double now, bool lost, const std::string& reason, double processing_ms,
-                                     double disparity_offset_px)
+                                     double disparity_offset_px, double right_scale_px)
 {
   has_input_ = true;
   last_input_ = now;
@@ -56,6 +56,7 @@ void OdometryHealth::recordProcessed(double now, bool lost, const std::string& r
     last_loss_ = reason;
   }
   disparity_offset_px_ = disparity_offset_px;
+  right_scale_px_ = right_scale_px;
 }
 
 void OdometryHealth::recordRejected(double now, const std::string& reason)

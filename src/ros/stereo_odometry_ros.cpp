@@ -680,7 +680,7 @@ void StereoOdometryRos::publishResult(const FrameResult& result, const sensor_ms
   info_pub_.publish(boost::make_shared<OdometryInfo>(makeInfoMsg(result, header, wrapper_ms, latency_ms)));
   const bool lost = !result.ok() && result.status != TrackingStatus::FirstFrame;
   health_.recordProcessed(healthClock(), lost, lost ? std::string(toString(result.status)) + ": " + result.reason : "",
-                          result.times.total_ms + wrapper_ms, result.disparity_offset_px);
+                          result.times.total_ms + wrapper_ms, result.disparity_offset_px, result.right_scale_px);
 }
 
 void StereoOdometryRos::clearPath()
@@ -779,6 +779,7 @@ void StereoOdometryRos::diagnoseTracking(diagnostic_updater::DiagnosticStatusWra
   else
     status.add("dropped sets (incomplete, not synchronised)", "not counted with approximate_sync");
   status.addf("disparity offset [px]", "%.4f", health_.disparityOffsetPx());
+  status.addf("right-image scale [px]", "%.4f", health_.rightScalePx());
 }
 
 void StereoOdometryRos::diagnoseProcessingTime(diagnostic_updater::DiagnosticStatusWrapper& status)

@@ -28,7 +28,7 @@ void processGood(OdometryHealth& health, double& now, int frames, double ms = 10
   for (int i = 0; i < frames; ++i)
   {
     now += 0.1;
-    health.recordProcessed(now, false, "", ms, 0.25);
+    health.recordProcessed(now, false, "", ms, 0.25, 0.5);
   }
 }
 
@@ -52,6 +52,7 @@ TEST(OdometryHealth, OkWhileEveryFrameIsTracked)
   EXPECT_EQ(health.processedTotal(), 25);
   EXPECT_EQ(health.framesInWindow(), 10);
   EXPECT_DOUBLE_EQ(health.disparityOffsetPx(), 0.25);
+  EXPECT_DOUBLE_EQ(health.rightScalePx(), 0.5);
 }
 
 TEST(OdometryHealth, LostFramesWarnUntilTheyLeaveTheWindow)
@@ -60,9 +61,9 @@ TEST(OdometryHealth, LostFramesWarnUntilTheyLeaveTheWindow)
   double now = 0.0;
   processGood(health, now, 5);
   now += 0.1;
-  health.recordProcessed(now, true, "too_few_corners: 3 corners", 10.0, 0.0);
+  health.recordProcessed(now, true, "too_few_corners: 3 corners", 10.0, 0.0, 0.0);
   now += 0.1;
-  health.recordProcessed(now, true, "too_few_matches: 2 matches", 10.0, 0.0);
+  health.recordProcessed(now, true, "too_few_matches: 2 matches", 10.0, 0.0, 0.0);
   HealthStatus s = health.tracking(now);
   EXPECT_EQ(s.level, HealthLevel::Warn);
   EXPECT_EQ(s.message, "2 of the last 7 frames lost (last: too_few_matches: 2 matches)");
@@ -127,7 +128,7 @@ TEST(OdometryHealth, ProcessingTimeIsTheMedianAgainstTheBudget)
   for (double ms : { 5.0, 7.0, 100.0, 9.0, 11.0 })
   {
     now += 0.1;
-    health.recordProcessed(now, false, "", ms, 0.0);
+    health.recordProcessed(now, false, "", ms, 0.0, 0.0);
   }
   EXPECT_DOUBLE_EQ(health.medianProcessingMs(), 9.0);
   EXPECT_DOUBLE_EQ(health.maxProcessingMs(), 100.0);
@@ -136,7 +137,7 @@ TEST(OdometryHealth, ProcessingTimeIsTheMedianAgainstTheBudget)
   EXPECT_EQ(s.message, "median 9.0 ms per set, max 100.0 ms");
 
   now += 0.1;
-  health.recordProcessed(now, false, "", 13.0, 0.0);
+  health.recordProcessed(now, false, "", 13.0, 0.0, 0.0);
   EXPECT_DOUBLE_EQ(health.medianProcessingMs(), 10.0);  // even count: mean of the middle two
 
   processGood(health, now, 10, 30.0);  // the window is now only 30 ms frames
@@ -157,7 +158,7 @@ TEST(OdometryHealth, ANodeBusyAllTheTimeWarnsThatSetsAreDropped)
   for (int i = 0; i < 10; ++i)
   {
     now += 0.019;
-    health.recordProcessed(now, false, "", 19.0, 0.0);
+    health.recordProcessed(now, false, "", 19.0, 0.0, 0.0);
   }
   EXPECT_NEAR(health.busyShare(), 1.0, 1e-9);
   HealthStatus s = health.processingTime();
@@ -169,7 +170,7 @@ TEST(OdometryHealth, ANodeBusyAllTheTimeWarnsThatSetsAreDropped)
   for (int i = 0; i < 10; ++i)
   {
     now += 0.085;
-    health.recordProcessed(now, false, "", 85.0, 0.0);
+    health.recordProcessed(now, false, "", 85.0, 0.0, 0.0);
   }
   s = health.processingTime();
   EXPECT_EQ(s.level, HealthLevel::Warn);

@@ -20,6 +20,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -251,6 +252,11 @@ TEST_F(DiagnosticsTest, GoodFramesAreOk)
   Status last;
   EXPECT_TRUE(recorder_->waitFor("tracking", Status::OK, "tracking", since, deadline(), last))
       << "last: " << describe(last);
+  // The stereo corrections learnt so far are among its values.
+  for (const char* key : { "disparity offset [px]", "right-image scale [px]" })
+    EXPECT_TRUE(std::any_of(last.values.begin(), last.values.end(),
+                            [&](const diagnostic_msgs::KeyValue& kv) { return kv.key == key; }))
+        << key << " missing in " << describe(last);
   EXPECT_TRUE(recorder_->waitFor("processing time", Status::OK, "median", since, deadline(), last))
       << "last: " << describe(last);
   // FrequencyStatus: the rate over its window of 5 reports, 10 Hz against [min_rate, max_rate]

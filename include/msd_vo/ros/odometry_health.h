@@ -67,8 +67,10 @@ public:
   /// @brief A set that reached the core and was processed; @p lost: tracking failed on it.
   /// @param processing_ms core and wrapper time of the set [ms]
   /// @param reason why it was lost (empty when not lost)
+  /// @param disparity_offset_px, right_scale_px the stereo corrections learnt so far (FrameResult),
+  ///        shown by the tracking status
   void recordProcessed(double now, bool lost, const std::string& reason, double processing_ms,
-                       double disparity_offset_px);
+                       double disparity_offset_px, double right_scale_px);
   /// @brief A set rejected before or by the core (calibration, images, stamp), with the reason.
   void recordRejected(double now, const std::string& reason);
   /// @brief Sets that the synchroniser dropped (incomplete: a topic's message never came).
@@ -92,6 +94,7 @@ public:
   long rejectedTotal() const { return rejected_total_; }
   long droppedTotal() const { return dropped_total_; }
   double disparityOffsetPx() const { return disparity_offset_px_; }
+  double rightScalePx() const { return right_scale_px_; }
   const std::string& lastRejection() const { return last_rejection_; }
   const std::string& lastLoss() const { return last_loss_; }
 
@@ -114,6 +117,7 @@ private:
   long rejected_total_ = 0;
   long dropped_total_ = 0;
   double disparity_offset_px_ = 0.0;
+  double right_scale_px_ = 0.0;
   std::string last_rejection_;
   std::string last_loss_;
 };
