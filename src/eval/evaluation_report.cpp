@@ -211,6 +211,14 @@ void writeStatistics(JsonWriter& json, const ErrorStatistics& stats, const std::
   json.field("max_" + unit, stats.max);
 }
 
+void writeStatisticsObject(JsonWriter& json, const std::string& key, const ErrorStatistics& stats,
+                           const std::string& unit)
+{
+  json.beginObject(key);
+  writeStatistics(json, stats, unit);
+  json.endObject();
+}
+
 void writeRpe(JsonWriter& json, const std::string& key, const RpeResult& rpe)
 {
   json.beginObject(key);
@@ -218,12 +226,8 @@ void writeRpe(JsonWriter& json, const std::string& key, const RpeResult& rpe)
   json.field("delta_unit", rpe.params.unit == DeltaUnit::Frames ? "frames" : "m");
   json.field("pairs_from", rpe.params.pairs_from_reference ? "ground_truth" : "estimate");
   json.field("pairs", rpe.pairs.size());
-  json.beginObject("translation");
-  writeStatistics(json, rpe.translation, "m");
-  json.endObject();
-  json.beginObject("rotation");
-  writeStatistics(json, rpe.rotation, "deg");
-  json.endObject();
+  writeStatisticsObject(json, "translation", rpe.translation, "m");
+  writeStatisticsObject(json, "rotation", rpe.rotation, "deg");
   json.endObject();
 }
 }  // namespace
@@ -384,12 +388,8 @@ std::string formatReportJson(const EvaluationReport& report)
     json.beginObject("travel_direction");
     json.field("pair_distance_m", direction.pair_distance);
     json.field("pairs", direction.pairs);
-    json.beginObject("lateral");
-    writeStatistics(json, direction.lateral, "deg");
-    json.endObject();
-    json.beginObject("vertical");
-    writeStatistics(json, direction.vertical, "deg");
-    json.endObject();
+    writeStatisticsObject(json, "lateral", direction.lateral, "deg");
+    writeStatisticsObject(json, "vertical", direction.vertical, "deg");
     json.endObject();
   }
   json.endObject();
