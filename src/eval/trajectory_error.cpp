@@ -210,7 +210,7 @@ TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isom
     const Eigen::Vector3d gt = relativePose(ground_truth[pair.first], ground_truth[pair.second]).translation();
     const Eigen::Vector3d est = relativePose(estimate[pair.first], estimate[pair.second]).translation();
     if (!(est.norm() > 0.0))
-      continue;  // no direction to compare (a lost frame held at the previous pose)
+      continue;  // an estimate that stands still has no direction to compare
     // remainder() wraps to [-pi, pi]: a drive straight backwards gives azimuths near +-pi
     lateral.push_back(kRadToDeg * std::remainder(azimuth(gt) - azimuth(est), 2.0 * M_PI));
     vertical.push_back(kRadToDeg * (elevation(gt) - elevation(est)));
