@@ -126,9 +126,7 @@ void printTravelDirection(const msd_vo::TravelDirectionOffset& direction)
 {
   if (direction.pairs < 2)
     return;
-  const auto standardError = [&](const msd_vo::ErrorStatistics& s) {
-    return s.std_dev / std::sqrt(static_cast<double>(direction.pairs));
-  };
+  using msd_vo::standardError;
   std::cout << std::defaultfloat << "direction of travel, poses.txt minus estimate (" << direction.pairs
             << " frame pairs " << direction.pair_distance << " m apart; + is right, down): " << std::fixed
             << std::setprecision(3) << "lateral " << direction.lateral.mean << " +- "

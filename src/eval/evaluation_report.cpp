@@ -176,11 +176,12 @@ std::string describePairs(const RpeResult& rpe)
   return out.str();
 }
 
-// "-0.186 +- 0.016 deg (sd 0.117": the mean with its standard error.
-std::string meanWithError(const ErrorStatistics& stats)
+// "  lateral  -0.186 +- 0.016 deg (sd 0.117; +: the ground truth heads further right)": the mean,
+// its standard error and the spread of one component.
+std::string directionLine(const char* name, const ErrorStatistics& stats, const char* positive)
 {
-  const double standard_error = stats.std_dev / std::sqrt(static_cast<double>(stats.count));
-  return fixed(stats.mean, 3) + " +- " + fixed(standard_error, 3) + " deg (sd " + fixed(stats.std_dev, 3);
+  return std::string("  ") + name + fixed(stats.mean, 3) + " +- " + fixed(standardError(stats), 3) + " deg (sd " +
+         fixed(stats.std_dev, 3) + "; +: the ground truth heads further " + positive + ")\n";
 }
 
 std::string formatTravelDirection(const TravelDirectionOffset& direction)
@@ -193,8 +194,8 @@ std::string formatTravelDirection(const TravelDirectionOffset& direction)
     out << "  n/a: the ground truth moves too little for a pair\n";
     return out.str();
   }
-  out << "  lateral  " << meanWithError(direction.lateral) << "; +: the ground truth heads further right)\n";
-  out << "  vertical " << meanWithError(direction.vertical) << "; +: the ground truth heads further down)\n";
+  out << directionLine("lateral  ", direction.lateral, "right");
+  out << directionLine("vertical ", direction.vertical, "down");
   out << "  (a constant offset is an angle between the camera and the frame the ground truth gives for it,\n"
          "   e.g. its GPS/INS-to-camera calibration; it adds to t_err in proportion to the length)\n";
   return out.str();

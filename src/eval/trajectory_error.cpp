@@ -82,6 +82,11 @@ ErrorStatistics computeStatistics(std::vector<double> values)
   return stats;
 }
 
+double standardError(const ErrorStatistics& stats)
+{
+  return stats.std_dev / std::sqrt(static_cast<double>(stats.count));
+}
+
 AteResult computeAte(const std::vector<Eigen::Isometry3d>& ground_truth,
                      const std::vector<Eigen::Isometry3d>& estimate, const AteParams& params)
 {

@@ -45,6 +45,9 @@ struct ErrorStatistics
 /// @brief Computes ErrorStatistics of the given values (same unit as the values).
 ErrorStatistics computeStatistics(std::vector<double> values);
 
+/// @brief The standard error of the mean, std_dev / sqrt(count); NaN when count is 0.
+double standardError(const ErrorStatistics& stats);
+
 /// @brief Settings of the absolute trajectory error.
 struct AteParams
 {
