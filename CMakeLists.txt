@@ -464,6 +464,7 @@ if(CATKIN_ENABLE_TESTING)
     test/dataset/test_number_text.cpp
     test/dataset/test_pose_file.cpp
     test/dataset/test_synthetic_world.cpp
+    test/dataset/test_refinement_on_street.cpp
     test/dataset/test_synthetic_sequence.cpp
     test/dataset/test_raw_stereo_rig.cpp
     test/dataset/test_real_data.cpp)

@@ -1,0 +1,220 @@
+// The core's sub-pixel refinement on the rendered street, against the exact right-image position
+// of each left FAST corner's scene point: unbiased where the patch shows one surface, biased
+// towards the nearer surface where it spans a depth edge. The second is a property of any patch
+// comparison, not of the refiner (an exhaustive search shows it more strongly), and it is what the
+// learnt disparity offset takes up on the rendered drives, where the true offset is zero.
+
+#include "msd_vo/core/subpixel_refinement.h"
+#include "msd_vo/dataset/synthetic_sequence.h"
+#include "msd_vo/dataset/synthetic_world.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/features2d.hpp>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace msd_vo
+{
+namespace
+{
+
+constexpr int kRadius = 3;  // the refiner's default patch radius
+
+/// Signed errors [px] of right-image x positions: found minus exact; those over 1 px (a wrong
+/// minimum, which the estimator's RANSAC rejects) are only counted.
+struct SignedErrors
+{
+  std::vector<double> values;
+  int gross = 0;
+
+  void add(double error)
+  {
+    if (std::abs(error) > 1.0)
+      ++gross;
+    else
+      values.push_back(error);
+  }
+
+  double mean() const
+  {
+    double sum = 0.0;
+    for (double v : values)
+      sum += v;
+    return sum / values.size();
+  }
+  double rms() const
+  {
+    double sum = 0.0;
+    for (double v : values)
+      sum += v * v;
+    return std::sqrt(sum / values.size());
+  }
+  double standardError() const
+  {
+    const double m = mean();
+    double sum = 0.0;
+    for (double v : values)
+      sum += (v - m) * (v - m);
+    return std::sqrt(sum / (values.size() - 1) / values.size());
+  }
+};
+
+/// Zero-mean SSD of the left patch at (u, v) against the right image at sub-pixel x, row v (bilinear).
+double zeroMeanSsdAt(const cv::Mat& left, int u, int v, const cv::Mat& right, double x)
+{
+  double sum_l = 0.0;
+  double sum_r = 0.0;
+  double sum_sq = 0.0;
+  for (int dy = -kRadius; dy <= kRadius; ++dy)
+  {
+    for (int dx = -kRadius; dx <= kRadius; ++dx)
+    {
+      const double xr = x + dx;
+      const int x0 = static_cast<int>(std::floor(xr));
+      const double a = xr - x0;
+      const double r = (1.0 - a) * right.at<uchar>(v + dy, x0) + a * right.at<uchar>(v + dy, x0 + 1);
+      const double l = left.at<uchar>(v + dy, u + dx);
+      sum_l += l;
+      sum_r += r;
+      sum_sq += (l - r) * (l - r);
+    }
+  }
+  const double n = (2 * kRadius + 1) * (2 * kRadius + 1);
+  const double mean_difference = (sum_l - sum_r) / n;
+  return sum_sq - n * mean_difference * mean_difference;
+}
+
+/// The right-image x where the left patch fits best, searched in 0.02 px steps within 1 px of @p x.
+double exhaustiveMatch(const cv::Mat& left, int u, int v, const cv::Mat& right, double x)
+{
+  double best_cost = std::numeric_limits<double>::infinity();
+  double best_x = x;
+  for (int k = -50; k <= 50; ++k)
+  {
+    const double candidate = x + 0.02 * k;
+    const double c = zeroMeanSsdAt(left, u, v, right, candidate);
+    if (c < best_cost)
+    {
+      best_cost = c;
+      best_x = candidate;
+    }
+  }
+  return best_x;
+}
+
+struct RefinementErrors
+{
+  SignedErrors one_surface;      // every pixel of the patch on the corner's surface
+  SignedErrors two_surfaces;     // the patch spans a depth edge or a crease
+  SignedErrors two_exhaustive;   // the same patches, exhaustive search instead of the refiner
+};
+
+/// Left FAST corners (threshold 30, as the detector's default) of five frames of the default street
+/// (seed 1, camera effects on) whose scene point the right camera sees, refined in the right image
+/// from the integer position nearest the exact one.
+RefinementErrors measureRefinementErrors()
+{
+  SyntheticSequenceOptions options;
+  options.frames = 200;
+  options.render.threads = 2;
+  const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
+  const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
+  const StereoCamera& camera = options.camera;
+  SubpixelRefiner refiner{ RefinementParams() };
+  RefinementErrors errors;
+  for (int frame : { 20, 60, 100, 140, 180 })
+  {
+    cv::Mat left;
+    cv::Mat right;
+    renderSyntheticFrame(world, options, trajectory, frame, left, right);
+    const Eigen::Isometry3d T_world_left = trajectory.T_world_left[frame];
+    const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(camera.baseline, 0.0, 0.0);
+    const auto cast = [&](int u, int v) {
+      const Eigen::Vector3d ray =
+          T_world_left.linear() * Eigen::Vector3d((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+      return world.intersect(T_world_left.translation(), ray);
+    };
+    std::vector<cv::KeyPoint> corners;
+    cv::FAST(left, corners, 30, true);
+    for (const cv::KeyPoint& corner : corners)
+    {
+      const int u = cvRound(corner.pt.x);
+      const int v = cvRound(corner.pt.y);
+      if (u < 10 || v < 10 || u > left.cols - 11 || v > left.rows - 11)
+        continue;
+      const auto hit = cast(u, v);
+      if (!hit)
+        continue;
+      const Eigen::Vector3d origin = T_world_right.translation();
+      const double distance = (hit->point - origin).norm();
+      const auto seen = world.intersect(origin, hit->point - origin);
+      if (!seen || std::abs(seen->distance - distance) > 1e-6 * distance + 1e-6)
+        continue;  // occluded in the right image
+      const double exact_x = camera.projectLeft(T_world_right.inverse() * hit->point).x();
+      if (exact_x < 12 || exact_x > right.cols - 13)
+        continue;
+      cv::Point2f refined;
+      if (!refiner.setAnchor(left, cv::Point(u, v)) || !refiner.refine(right, cv::Point(cvRound(exact_x), v), refined))
+        continue;
+      bool one_surface = true;
+      for (int dy = -kRadius; dy <= kRadius && one_surface; ++dy)
+      {
+        for (int dx = -kRadius; dx <= kRadius && one_surface; ++dx)
+        {
+          const auto neighbour = cast(u + dx, v + dy);
+          one_surface = neighbour && neighbour->primitive == hit->primitive && neighbour->normal.isApprox(hit->normal);
+        }
+      }
+      const double error = refined.x - exact_x;
+      if (one_surface)
+      {
+        errors.one_surface.add(error);
+      }
+      else
+      {
+        errors.two_surfaces.add(error);
+        errors.two_exhaustive.add(exhaustiveMatch(left, u, v, right, exact_x) - exact_x);
+      }
+    }
+  }
+  return errors;
+}
+
+const RefinementErrors& refinementErrors()
+{
+  static const RefinementErrors errors = measureRefinementErrors();
+  return errors;
+}
+
+// Measured: 1955 corners within 1 px (5 more beyond), mean -0.002 px (standard error 0.002), RMS
+// 0.103 px; seeds 3, 5 and 7 gave means of -0.001 to +0.000. A bias subtracted with the wrong sign
+// or a parabola vertex fitted the wrong way round fails the mean or the RMS.
+TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
+{
+  const SignedErrors& errors = refinementErrors().one_surface;
+  ASSERT_GE(errors.values.size(), 1500u);
+  EXPECT_LT(errors.gross, static_cast<int>(errors.values.size() / 100));
+  EXPECT_LT(std::abs(errors.mean()), 0.01);
+  EXPECT_LT(errors.rms(), 0.15);
+}
+
+// Foreground fattening: a patch around a corner next to a nearer surface fits where the nearer
+// surface moves, so the right-image x comes out too small (the disparity too large). Measured:
+// 776 corners within 1 px (41 more beyond), refiner -0.027 px (standard error 0.009), RMS 0.25 px;
+// the exhaustive search -0.105 px. Seeds 3, 5 and 7: refiner -0.032, -0.022 and -0.015 px
+// (standard errors 0.010), exhaustive search -0.08 to -0.10 px. The learnt disparity offset of the
+// rendered drives (+0.011 to +0.041 px where the truth is 0) is this bias times the share of such
+// matches, which changes with the view.
+TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
+{
+  const RefinementErrors& errors = refinementErrors();
+  ASSERT_GE(errors.two_surfaces.values.size(), 500u);
+  EXPECT_LT(errors.two_surfaces.mean(), -2.0 * errors.two_surfaces.standardError());
+  EXPECT_LT(errors.two_exhaustive.mean(), -0.04);
+  EXPECT_GT(errors.two_surfaces.rms(), 2.0 * errors.one_surface.rms());
+}
+
+}  // namespace
+}  // namespace msd_vo
