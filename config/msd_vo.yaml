@@ -69,7 +69,7 @@ refinement:
   # sub-pixel refinement of matched positions
   enabled: true
   # refinement patch radius [px]
-  patch_radius_px: 3
+  patch_radius_px: 2
   # largest integer move of a refined position [px]
   max_shift_px: 2
   # an image brighter or darker than the anchor image by this fraction or more is refined by normalised cross-correlation, not zero-mean SSD (0 = always)
@@ -101,7 +101,7 @@ estimator:
   # factor applied to the motion covariance at a residual of 0.2 px
   covariance_scale: 20.0
   # the factor grows as (residual / 0.2 px) to this power (0 = constant)
-  covariance_residual_exponent: 3.0
+  covariance_residual_exponent: 3.5
   # a motion that owes more than this share of its information along some direction to one point fails (1: no check)
   max_point_information_share: 0.99
   # lower bound of the residual standard deviation in the covariance [px]
@@ -179,7 +179,7 @@ window:
   # factor applied to the window's motion covariance at a residual of 0.2 px
   covariance_scale: 20.0
   # the factor grows as (residual / 0.2 px) to this power (0 = constant)
-  covariance_residual_exponent: 3.5
+  covariance_residual_exponent: 4.5
 
 imu:
   # rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only

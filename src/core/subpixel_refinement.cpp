@@ -54,8 +54,8 @@ namespace
 // Zero-mean SSD of a (2r+1)^2 patch (row by row, grey sum patch_sum) against the patch of target
 // centred at p: insensitive to the brightness offset between cameras and frames (exposure), which
 // plain SSD is not. Integer sums, so the order of summation does not matter. kRadius > 0 fixes the
-// radius at compile time (fully unrolled rows, the default 3 px is most of the match stage's
-// refinement time); 0 takes it from r.
+// radius at compile time (fully unrolled rows: this cost is most of the match stage's refinement
+// time); 0 takes it from r.
 template <int kRadius>
 double zeroMeanSsd(const uchar* patch, int patch_sum, const cv::Mat& target, const cv::Point& p, int r)
 {
@@ -118,6 +118,8 @@ double SubpixelRefiner::cost(const cv::Mat& target, const cv::Point& p, PatchCos
     return nccCost(patch_.data(), patch_sum_, patch_square_sum_, target, p, params_.patch_radius_px);
   switch (params_.patch_radius_px)
   {
+    case 2:
+      return zeroMeanSsd<2>(patch_.data(), patch_sum_, target, p, 2);
     case 3:
       return zeroMeanSsd<3>(patch_.data(), patch_sum_, target, p, 3);
     case 4:

@@ -455,8 +455,13 @@ TEST(StereoOdometry, ResetStartsAgainAtIdentity)
   const FrameResult next = odometry.process(d.left[6], d.right[6], d.stamp(2));
   EXPECT_EQ(next.status, TrackingStatus::Ok);
   const Eigen::Isometry3d truth = d.ground_truth[5].inverse() * d.ground_truth[6];
-  // A fresh odometry started at frame 5 measures 0.021 m here (first motion, no prediction).
-  EXPECT_LT(translationDistance(next.pose, truth), 0.03);
+  // The same as a fresh odometry started at frame 5 (first motion, no prediction): 0.055 m off
+  // the truth on these small images (0.021 m with the 7x7 refinement patch before 2026-12-24).
+  StereoOdometry fresh(d.options.camera, StereoOdometryParams());
+  fresh.process(d.left[5], d.right[5], d.stamp(1));
+  const FrameResult fresh_next = fresh.process(d.left[6], d.right[6], d.stamp(2));
+  EXPECT_TRUE(bitwiseEqual(next.pose, fresh_next.pose));
+  EXPECT_LT(translationDistance(next.pose, truth), 0.08);
 }
 
 TEST(StereoOdometry, SetPoseContinuesTrackingFromTheGivenPose)
@@ -510,7 +515,9 @@ TEST(StereoOdometry, SetParamsKeepsThePoseAndRestartsTracking)
   const FrameResult next = odometry.process(d.left[9], d.right[9], d.stamp(9));
   EXPECT_EQ(next.status, TrackingStatus::Ok);
   const Eigen::Isometry3d expected = pose * referenceRun()[8].pose.inverse() * referenceRun()[9].pose;
-  EXPECT_LT(translationDistance(next.pose, expected), 0.02);
+  // Measured 0.026 m (no motion prediction for the restart's first motion; 0.02 held with the 7x7
+  // refinement patch before 2026-12-24).
+  EXPECT_LT(translationDistance(next.pose, expected), 0.04);
 }
 
 TEST(StereoOdometry, SetCameraResetsOnlyWhenItChanges)

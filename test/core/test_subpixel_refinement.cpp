@@ -92,24 +92,17 @@ std::vector<ShiftedCorner> shiftedCorners(const cv::Mat& anchor, const Shift& sh
   return out;
 }
 
-// The pipeline refines at corners, so the test does too: about 150 corners of the texture (at
-// least 10 px from the border), each matched at the integer position nearest to the truth.
-//
-// Measured when the test was written (the line printed below), over the five shifts: median error
-// per axis <= 0.084 px, 80 % of the corners within 0.09..0.32 px, RMS 0.07..0.25 px, i.e.
-// 0.34..0.43 of the integer positions' RMS; single corners off by up to 0.16..0.76 px. The
-// 3-point parabola on a 7 x 7 patch is not more precise than that: the costs at -1 and +1 px sum
-// over different pixels, and it locks towards integer positions near half-pixel shifts. The
-// bounds below leave some margin; without the parabola step (integer positions) every shift but
-// (0, 0) fails them.
-TEST_P(RefineShift, RecoversTheShift)
+/// Refines about 150 corners of the smooth test texture moved by @p shift with patches of radius
+/// @p radius, prints the figures and checks the median error per axis, the 80th percentile of the
+/// error and that the refinement cuts the integer positions' RMS error to 0.6 of it.
+void expectShiftRecovered(const Shift& shift, int radius, double median_bound, double p80_bound)
 {
-  const Shift shift = GetParam();
   const cv::Mat texture = smoothTexture(160, 120, 7);
   const cv::Mat anchor = to8(texture);
   // A brightness offset between the images: the zero-mean cost must not care.
   const cv::Mat target = shifted(texture, shift.dx, shift.dy) + cv::Scalar(12);
-  const RefinementParams params;
+  RefinementParams params;
+  params.patch_radius_px = radius;
   std::vector<double> error_x;
   std::vector<double> error_y;
   std::vector<double> error;
@@ -133,13 +126,13 @@ TEST_P(RefineShift, RecoversTheShift)
   std::sort(error.begin(), error.end());
   const double refined_rms = std::sqrt(refined_sq / n);
   const double integer_rms = std::sqrt(integer_sq / n);
-  std::cout << "shift (" << shift.dx << ", " << shift.dy << ") px, " << error.size() << " corners: median error "
-            << median(error_x) << ", " << median(error_y) << " px, 80 % within " << error[error.size() * 8 / 10]
-            << " px, largest " << error.back() << " px, RMS " << refined_rms << " px (integer positions "
-            << integer_rms << " px)\n";
-  EXPECT_LT(std::abs(median(error_x)), 0.1);
-  EXPECT_LT(std::abs(median(error_y)), 0.1);
-  EXPECT_LT(error[error.size() * 8 / 10], 0.4) << "80th percentile of the error";
+  std::cout << "shift (" << shift.dx << ", " << shift.dy << ") px, patch radius " << radius << ", " << error.size()
+            << " corners: median error " << median(error_x) << ", " << median(error_y) << " px, 80 % within "
+            << error[error.size() * 8 / 10] << " px, largest " << error.back() << " px, RMS " << refined_rms
+            << " px (integer positions " << integer_rms << " px)\n";
+  EXPECT_LT(std::abs(median(error_x)), median_bound);
+  EXPECT_LT(std::abs(median(error_y)), median_bound);
+  EXPECT_LT(error[error.size() * 8 / 10], p80_bound) << "80th percentile of the error";
   if (integer_rms > 0.0)
   {
     EXPECT_LT(refined_rms, 0.6 * integer_rms) << "refinement must cut the error of integer positions";
@@ -148,6 +141,30 @@ TEST_P(RefineShift, RecoversTheShift)
   {
     EXPECT_LT(refined_rms, 0.12);
   }
+}
+
+// The pipeline refines at corners, so the test does too: about 150 corners of the texture (at
+// least 10 px from the border), each matched at the integer position nearest to the truth.
+//
+// The 7x7 patch, measured when the test was written (the line printed), over the five shifts:
+// median error per axis <= 0.084 px, 80 % of the corners within 0.09..0.32 px, RMS 0.07..0.25 px,
+// i.e. 0.34..0.43 of the integer positions' RMS; single corners off by up to 0.16..0.76 px. The
+// 3-point parabola is not more precise than that: the costs at -1 and +1 px sum over different
+// pixels, and it locks towards integer positions near half-pixel shifts. The bounds leave some
+// margin; without the parabola step (integer positions) every shift but (0, 0) fails them.
+TEST_P(RefineShift, RecoversTheShift)
+{
+  expectShiftRecovered(GetParam(), 3, 0.1, 0.4);
+}
+
+// The default 5x5 patch on the same smooth texture (blurred white noise, little structure within
+// 5 px) is less precise: median error per axis <= 0.126 px, 80 % within 0.15..0.44 px, RMS
+// 0.45..0.56 of the integer positions'; single corners off by up to 1.7 px (shift 0.5, 0). On the
+// rendered street and the KITTI frames it is not (README, The 5x5 refinement patch).
+TEST_P(RefineShift, RecoversTheShiftWithTheDefaultPatch)
+{
+  ASSERT_EQ(RefinementParams().patch_radius_px, 2);
+  expectShiftRecovered(GetParam(), RefinementParams().patch_radius_px, 0.15, 0.5);
 }
 
 INSTANTIATE_TEST_SUITE_P(SubPixelShifts, RefineShift,
@@ -241,13 +258,15 @@ TEST(RefineMatch, SlidesToTheMinimumFromAnOffCorner)
   const cv::Mat anchor = to8(texture);
   const cv::Mat target = shifted(texture, 1.3, -0.2);
   const cv::Point anchor_point(80, 60);
+  RefinementParams params;
+  params.patch_radius_px = 3;  // the smooth texture is located to 0.25 px with the 7x7 patch (see RecoversTheShift)
   cv::Point2f refined;
-  ASSERT_TRUE(refineMatch(anchor, anchor_point, target, cv::Point(79, 61), RefinementParams(), refined));
+  ASSERT_TRUE(refineMatch(anchor, anchor_point, target, cv::Point(79, 61), params, refined));
   EXPECT_NEAR(refined.x, 81.3, 0.25);
   EXPECT_NEAR(refined.y, 59.8, 0.25);
 
   // Not allowed to move that far: no minimum near the corner.
-  RefinementParams short_leash;
+  RefinementParams short_leash = params;
   short_leash.max_shift_px = 1;
   EXPECT_FALSE(refineMatch(anchor, anchor_point, target, cv::Point(78, 61), short_leash, refined));
   EXPECT_EQ(refined, cv::Point2f(78.0f, 61.0f));
@@ -265,7 +284,11 @@ TEST(RefineMatch, FlatPatchReturnsFalseAndTheStart)
 TEST(RefineMatch, PatchAtTheBorderReturnsFalseAndTheStart)
 {
   const cv::Mat texture = to8(smoothTexture(100, 80, 9));
-  const RefinementParams params;  // radius 3, shift 2: the target needs a margin of 6 px
+  const RefinementParams params = [] {
+    RefinementParams p;
+    p.patch_radius_px = 3;  // with max_shift_px 2 the target needs a margin of 6 px
+    return p;
+  }();
   cv::Point2f refined;
   // Target too close to each border.
   for (const cv::Point& start : { cv::Point(5, 40), cv::Point(94, 40), cv::Point(50, 5), cv::Point(50, 74) })

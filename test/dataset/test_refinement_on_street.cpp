@@ -20,7 +20,6 @@ namespace msd_vo
 namespace
 {
 
-constexpr int kRadius = 3;  // the refiner's default patch radius
 
 /// Signed errors [px] of right-image x positions: found minus exact; those over 1 px (a wrong
 /// minimum, which the estimator's RANSAC rejects) are only counted.
@@ -61,15 +60,16 @@ struct SignedErrors
   }
 };
 
-/// Zero-mean SSD of the left patch at (u, v) against the right image at sub-pixel x, row v (bilinear).
-double zeroMeanSsdAt(const cv::Mat& left, int u, int v, const cv::Mat& right, double x)
+/// Zero-mean SSD of the left patch (radius @p radius) at (u, v) against the right image at
+/// sub-pixel x, row v (bilinear).
+double zeroMeanSsdAt(const cv::Mat& left, int u, int v, const cv::Mat& right, double x, int radius)
 {
   double sum_l = 0.0;
   double sum_r = 0.0;
   double sum_sq = 0.0;
-  for (int dy = -kRadius; dy <= kRadius; ++dy)
+  for (int dy = -radius; dy <= radius; ++dy)
   {
-    for (int dx = -kRadius; dx <= kRadius; ++dx)
+    for (int dx = -radius; dx <= radius; ++dx)
     {
       const double xr = x + dx;
       const int x0 = static_cast<int>(std::floor(xr));
@@ -81,20 +81,20 @@ double zeroMeanSsdAt(const cv::Mat& left, int u, int v, const cv::Mat& right, do
       sum_sq += (l - r) * (l - r);
     }
   }
-  const double n = (2 * kRadius + 1) * (2 * kRadius + 1);
+  const double n = (2 * radius + 1) * (2 * radius + 1);
   const double mean_difference = (sum_l - sum_r) / n;
   return sum_sq - n * mean_difference * mean_difference;
 }
 
 /// The right-image x where the left patch fits best, searched in 0.02 px steps within 1 px of @p x.
-double exhaustiveMatch(const cv::Mat& left, int u, int v, const cv::Mat& right, double x)
+double exhaustiveMatch(const cv::Mat& left, int u, int v, const cv::Mat& right, double x, int radius)
 {
   double best_cost = std::numeric_limits<double>::infinity();
   double best_x = x;
   for (int k = -50; k <= 50; ++k)
   {
     const double candidate = x + 0.02 * k;
-    const double c = zeroMeanSsdAt(left, u, v, right, candidate);
+    const double c = zeroMeanSsdAt(left, u, v, right, candidate, radius);
     if (c < best_cost)
     {
       best_cost = c;
@@ -113,8 +113,8 @@ struct RefinementErrors
 
 /// Left FAST corners (threshold 30, as the detector's default) of five frames of the default street
 /// (seed 1, camera effects on) whose scene point the right camera sees, refined in the right image
-/// from the integer position nearest the exact one.
-RefinementErrors measureRefinementErrors()
+/// from the integer position nearest the exact one with patches of radius @p radius.
+RefinementErrors measureRefinementErrors(int radius)
 {
   SyntheticSequenceOptions options;
   options.frames = 200;
@@ -122,7 +122,9 @@ RefinementErrors measureRefinementErrors()
   const SyntheticTrajectory trajectory = makeSyntheticTrajectory(options);
   const SyntheticWorld world = makeSyntheticWorld(options, trajectory);
   const StereoCamera& camera = options.camera;
-  SubpixelRefiner refiner{ RefinementParams() };
+  RefinementParams params;
+  params.patch_radius_px = radius;
+  SubpixelRefiner refiner(params);
   RefinementErrors errors;
   for (int frame : { 20, 60, 100, 140, 180 })
   {
@@ -159,9 +161,9 @@ RefinementErrors measureRefinementErrors()
       if (!refiner.setAnchor(left, cv::Point(u, v)) || !refiner.refine(right, cv::Point(cvRound(exact_x), v), refined))
         continue;
       bool one_surface = true;
-      for (int dy = -kRadius; dy <= kRadius && one_surface; ++dy)
+      for (int dy = -radius; dy <= radius && one_surface; ++dy)
       {
-        for (int dx = -kRadius; dx <= kRadius && one_surface; ++dx)
+        for (int dx = -radius; dx <= radius && one_surface; ++dx)
         {
           const auto neighbour = cast(u + dx, v + dy);
           one_surface = neighbour && neighbour->primitive == hit->primitive && neighbour->normal.isApprox(hit->normal);
@@ -175,25 +177,31 @@ RefinementErrors measureRefinementErrors()
       else
       {
         errors.two_surfaces.add(error);
-        errors.two_exhaustive.add(exhaustiveMatch(left, u, v, right, exact_x) - exact_x);
+        errors.two_exhaustive.add(exhaustiveMatch(left, u, v, right, exact_x, radius) - exact_x);
       }
     }
   }
   return errors;
 }
 
-const RefinementErrors& refinementErrors()
+/// The default patch (radius 2) and the one before it (3).
+const RefinementErrors& refinementErrors(int radius)
 {
-  static const RefinementErrors errors = measureRefinementErrors();
-  return errors;
+  static const RefinementErrors default_patch = measureRefinementErrors(RefinementParams().patch_radius_px);
+  static const RefinementErrors former_patch = measureRefinementErrors(3);
+  return radius == 3 ? former_patch : default_patch;
 }
 
-// Measured: 1955 corners within 1 px (5 more beyond), mean -0.002 px (standard error 0.002), RMS
-// 0.103 px; seeds 3, 5 and 7 gave means of -0.001 to +0.000. A bias subtracted with the wrong sign
-// or a parabola vertex fitted the wrong way round fails the mean or the RMS.
+constexpr int kFormerRadius = 3;
+
+// Default patch (5x5), measured: 2028 corners within 1 px (9 more beyond), mean +0.003 px
+// (standard error 0.002), RMS 0.096 px; seeds 3, 5 and 7 gave means of -0.003 to +0.003. A bias
+// subtracted with the wrong sign or a parabola vertex fitted the wrong way round fails the mean or
+// the RMS.
 TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 {
-  const SignedErrors& errors = refinementErrors().one_surface;
+  ASSERT_EQ(RefinementParams().patch_radius_px, 2) << "the figures below are for the default patch";
+  const SignedErrors& errors = refinementErrors(2).one_surface;
   ASSERT_GE(errors.values.size(), 1500u);
   EXPECT_LT(errors.gross, static_cast<int>(errors.values.size() / 100));
   EXPECT_LT(std::abs(errors.mean()), 0.01);
@@ -201,19 +209,35 @@ TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 }
 
 // Foreground fattening: a patch around a corner next to a nearer surface fits where the nearer
-// surface moves, so the right-image x comes out too small (the disparity too large). Measured:
-// 776 corners within 1 px (41 more beyond), refiner -0.027 px (standard error 0.009), RMS 0.25 px;
-// the exhaustive search -0.105 px. Seeds 3, 5 and 7: refiner -0.032, -0.022 and -0.015 px
-// (standard errors 0.010), exhaustive search -0.08 to -0.10 px. The learnt disparity offset of the
-// rendered drives (+0.011 to +0.041 px where the truth is 0) is this bias times the share of such
+// surface moves, so the right-image x comes out too small (the disparity too large). It shows most
+// clearly with the former 7x7 patch. Measured: 776 corners within 1 px (41 more beyond), refiner
+// -0.027 px (standard error 0.009), RMS 0.25 px (one surface: 0.103 px); the exhaustive search
+// -0.105 px. Seeds 3, 5 and 7: refiner -0.032, -0.022 and -0.015 px (standard errors 0.010),
+// exhaustive search -0.08 to -0.10 px. The learnt disparity offset of the rendered drives (+0.011
+// to +0.041 px with that patch, where the truth is 0) is this bias times the share of such
 // matches, which changes with the view.
 TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
 {
-  const RefinementErrors& errors = refinementErrors();
+  const RefinementErrors& errors = refinementErrors(kFormerRadius);
   ASSERT_GE(errors.two_surfaces.values.size(), 500u);
   EXPECT_LT(errors.two_surfaces.mean(), -2.0 * errors.two_surfaces.standardError());
   EXPECT_LT(errors.two_exhaustive.mean(), -0.04);
   EXPECT_GT(errors.two_surfaces.rms(), 2.0 * errors.one_surface.rms());
+}
+
+// Why the default patch is 5x5: fewer corners have a patch across a depth edge (712 against 776 of
+// 2740 and 2731 within 1 px) and the refiner's bias on those is a third (-0.0095 px, standard error
+// 0.009, against -0.027 px); seeds 3, 5 and 7: -0.018, -0.016 and -0.006 px against -0.032, -0.022
+// and -0.015 px. On one surface it is no noisier (RMS 0.096 against 0.103 px). The exhaustive
+// search over +-1 px stays biased with the smaller patch (-0.087 px); the refiner, which only
+// compares the whole-pixel positions next to the matched one before its parabola, much less.
+TEST(RefinementOnStreet, TheDefaultPatchIsLessBiasedAtDepthEdges)
+{
+  const RefinementErrors& small = refinementErrors(2);
+  const RefinementErrors& former = refinementErrors(kFormerRadius);
+  EXPECT_LT(small.two_surfaces.values.size(), former.two_surfaces.values.size());
+  EXPECT_GT(small.two_surfaces.mean(), former.two_surfaces.mean() + 0.01);
+  EXPECT_LT(small.one_surface.rms(), 1.1 * former.one_surface.rms());
 }
 
 }  // namespace

@@ -44,7 +44,10 @@ enum class PatchCost
 struct RefinementParams
 {
   bool enabled = true;     ///< refine matched positions to sub-pixel accuracy
-  int patch_radius_px = 3; ///< compared patch is (2r+1) x (2r+1) [px]
+  /// Compared patch is (2r+1) x (2r+1) [px]. A patch across a depth edge fits where the nearer
+  /// surface moves (foreground fattening), which biases disparities; 2 (5x5) puts fewer patches
+  /// across one than 3 did, at some more noise per match (README, Sliding window).
+  int patch_radius_px = 2;
   int max_shift_px = 2;    ///< how far the integer minimum may move from the matched corner [px]
   /// A target image brighter or darker than the anchor image by at least this fraction (median
   /// ratio of the matched patches' mean grey levels, see patchBrightness()) is refined with
