@@ -1,8 +1,9 @@
 // The core's sub-pixel refinement on the rendered street, against the exact right-image position
 // of each left FAST corner's scene point: unbiased where the patch shows one surface, biased
 // towards the nearer surface where it spans a depth edge. The second is a property of any patch
-// comparison, not of the refiner (an exhaustive search shows it more strongly), and it is what the
-// learnt disparity offset takes up on the rendered drives, where the true offset is zero.
+// comparison, not of the refiner (an exhaustive search shows it more strongly). It is a small
+// part of the disparity offset the odometry learns on the rendered drives, where the true offset
+// is zero (README, The patch across a depth edge).
 
 #include "msd_vo/core/subpixel_refinement.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
@@ -213,9 +214,9 @@ TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 // clearly with the former 7x7 patch. Measured: 776 corners within 1 px (41 more beyond), refiner
 // -0.027 px (standard error 0.009), RMS 0.25 px (one surface: 0.103 px); the exhaustive search
 // -0.105 px. Seeds 3, 5 and 7: refiner -0.032, -0.022 and -0.015 px (standard errors 0.010),
-// exhaustive search -0.08 to -0.10 px. The learnt disparity offset of the rendered drives (+0.011
-// to +0.041 px with that patch, where the truth is 0) is this bias times the share of such
-// matches, which changes with the view.
+// exhaustive search -0.08 to -0.10 px. Times the share of such corners that is +0.008 px of the
+// learnt disparity offset of the rendered drives (+0.011 to +0.042 px, where the truth is 0): a
+// small part of it.
 TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
 {
   const RefinementErrors& errors = refinementErrors(kFormerRadius);
@@ -225,7 +226,7 @@ TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
   EXPECT_GT(errors.two_surfaces.rms(), 2.0 * errors.one_surface.rms());
 }
 
-// Why the default patch is 5x5: fewer corners have a patch across a depth edge (712 against 776 of
+// The default 5x5 patch: fewer corners have a patch across a depth edge (712 against 776 of
 // 2740 and 2731 within 1 px) and the refiner's bias on those is a third (-0.0095 px, standard error
 // 0.009, against -0.027 px); seeds 3, 5 and 7: -0.018, -0.016 and -0.006 px against -0.032, -0.022
 // and -0.015 px. On one surface it is no noisier (RMS 0.096 against 0.103 px). The exhaustive

@@ -44,9 +44,9 @@ enum class PatchCost
 struct RefinementParams
 {
   bool enabled = true;     ///< refine matched positions to sub-pixel accuracy
-  /// Compared patch is (2r+1) x (2r+1) [px]. A patch across a depth edge fits where the nearer
-  /// surface moves (foreground fattening), which biases disparities; 2 (5x5) puts fewer patches
-  /// across one than 3 did, at some more noise per match (README, Sliding window).
+  /// Compared patch is (2r+1) x (2r+1) [px]. 2 (5x5) measured better than 3 with the sliding
+  /// window on the KITTI clips' rotation and on most rendered drives (README, The 5x5 refinement
+  /// patch); on a smooth texture it is less precise (test_subpixel_refinement).
   int patch_radius_px = 2;
   int max_shift_px = 2;    ///< how far the integer minimum may move from the matched corner [px]
   /// A target image brighter or darker than the anchor image by at least this fraction (median
