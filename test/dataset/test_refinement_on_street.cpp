@@ -21,7 +21,6 @@ namespace msd_vo
 namespace
 {
 
-
 /// Signed errors [px] of right-image x positions: found minus exact; those over 1 px (a wrong
 /// minimum, which the estimator's RANSAC rejects) are only counted.
 struct SignedErrors
