@@ -8,6 +8,7 @@
 #include "msd_vo/core/subpixel_refinement.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
 #include "msd_vo/dataset/synthetic_world.h"
+#include "scene_geometry.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/features2d.hpp>
@@ -133,11 +134,6 @@ RefinementErrors measureRefinementErrors(int radius)
     renderSyntheticFrame(world, options, trajectory, frame, left, right);
     const Eigen::Isometry3d T_world_left = trajectory.T_world_left[frame];
     const Eigen::Isometry3d T_world_right = T_world_left * Eigen::Translation3d(camera.baseline, 0.0, 0.0);
-    const auto cast = [&](int u, int v) {
-      const Eigen::Vector3d ray =
-          T_world_left.linear() * Eigen::Vector3d((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
-      return world.intersect(T_world_left.translation(), ray);
-    };
     std::vector<cv::KeyPoint> corners;
     cv::FAST(left, corners, 30, true);
     for (const cv::KeyPoint& corner : corners)
@@ -146,13 +142,10 @@ RefinementErrors measureRefinementErrors(int radius)
       const int v = cvRound(corner.pt.y);
       if (u < 10 || v < 10 || u > left.cols - 11 || v > left.rows - 11)
         continue;
-      const auto hit = cast(u, v);
+      const auto hit = test::castThroughPixel(world, camera, T_world_left, u, v);
       if (!hit)
         continue;
-      const Eigen::Vector3d origin = T_world_right.translation();
-      const double distance = (hit->point - origin).norm();
-      const auto seen = world.intersect(origin, hit->point - origin);
-      if (!seen || std::abs(seen->distance - distance) > 1e-6 * distance + 1e-6)
+      if (!test::seenFrom(world, T_world_right.translation(), hit->point))
         continue;  // occluded in the right image
       const double exact_x = camera.projectLeft(T_world_right.inverse() * hit->point).x();
       if (exact_x < 12 || exact_x > right.cols - 13)
@@ -165,8 +158,8 @@ RefinementErrors measureRefinementErrors(int radius)
       {
         for (int dx = -radius; dx <= radius && one_surface; ++dx)
         {
-          const auto neighbour = cast(u + dx, v + dy);
-          one_surface = neighbour && neighbour->primitive == hit->primitive && neighbour->normal.isApprox(hit->normal);
+          const auto neighbour = test::castThroughPixel(world, camera, T_world_left, u + dx, v + dy);
+          one_surface = neighbour && test::sameSurface(*neighbour, *hit);
         }
       }
       const double error = refined.x - exact_x;
@@ -184,15 +177,19 @@ RefinementErrors measureRefinementErrors(int radius)
   return errors;
 }
 
-/// The default patch (radius 2) and the one before it (3).
-const RefinementErrors& refinementErrors(int radius)
+/// With the default patch (5x5), measured once.
+const RefinementErrors& defaultPatchErrors()
 {
-  static const RefinementErrors default_patch = measureRefinementErrors(RefinementParams().patch_radius_px);
-  static const RefinementErrors former_patch = measureRefinementErrors(3);
-  return radius == 3 ? former_patch : default_patch;
+  static const RefinementErrors errors = measureRefinementErrors(RefinementParams().patch_radius_px);
+  return errors;
 }
 
-constexpr int kFormerRadius = 3;
+/// With the 7x7 patch, the default before 2026-12-24, measured once.
+const RefinementErrors& formerPatchErrors()
+{
+  static const RefinementErrors errors = measureRefinementErrors(3);
+  return errors;
+}
 
 // Default patch (5x5), measured: 2028 corners within 1 px (9 more beyond), mean +0.003 px
 // (standard error 0.002), RMS 0.096 px; seeds 3, 5 and 7 gave means of -0.003 to +0.003. A bias
@@ -201,7 +198,7 @@ constexpr int kFormerRadius = 3;
 TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 {
   ASSERT_EQ(RefinementParams().patch_radius_px, 2) << "the figures below are for the default patch";
-  const SignedErrors& errors = refinementErrors(2).one_surface;
+  const SignedErrors& errors = defaultPatchErrors().one_surface;
   ASSERT_GE(errors.values.size(), 1500u);
   EXPECT_LT(errors.gross, static_cast<int>(errors.values.size() / 100));
   EXPECT_LT(std::abs(errors.mean()), 0.01);
@@ -218,7 +215,7 @@ TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 // small part of it.
 TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
 {
-  const RefinementErrors& errors = refinementErrors(kFormerRadius);
+  const RefinementErrors& errors = formerPatchErrors();
   ASSERT_GE(errors.two_surfaces.values.size(), 500u);
   EXPECT_LT(errors.two_surfaces.mean(), -2.0 * errors.two_surfaces.standardError());
   EXPECT_LT(errors.two_exhaustive.mean(), -0.04);
@@ -233,8 +230,8 @@ TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
 // compares the whole-pixel positions next to the matched one before its parabola, much less.
 TEST(RefinementOnStreet, TheDefaultPatchIsLessBiasedAtDepthEdges)
 {
-  const RefinementErrors& small = refinementErrors(2);
-  const RefinementErrors& former = refinementErrors(kFormerRadius);
+  const RefinementErrors& small = defaultPatchErrors();
+  const RefinementErrors& former = formerPatchErrors();
   EXPECT_LT(small.two_surfaces.values.size(), former.two_surfaces.values.size());
   EXPECT_GT(small.two_surfaces.mean(), former.two_surfaces.mean() + 0.01);
   EXPECT_LT(small.one_surface.rms(), 1.1 * former.one_surface.rms());

@@ -1,11 +1,13 @@
 #include "msd_vo/dataset/synthetic_sequence.h"
 #include "msd_vo/dataset/synthetic_world.h"
+#include "scene_geometry.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 namespace msd_vo
@@ -202,25 +204,21 @@ bool residualShift(const SyntheticWorld& world, const StereoCamera& camera, cons
   constexpr int kRadius = 3;
   std::vector<Eigen::Vector2d> targets;
   std::vector<double> values;
-  int surface = 0;
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  std::optional<SyntheticWorld::Hit> first;
   for (int j = -kRadius; j <= kRadius; ++j)
   {
     for (int i = -kRadius; i <= kRadius; ++i)
     {
-      const Eigen::Vector3d ray =
-          a.T_world.linear() * Eigen::Vector3d((u + i - camera.cx) / camera.fx, (v + j - camera.cy) / camera.fy, 1.0);
-      const auto hit = world.intersect(a.T_world.translation(), ray);
+      const auto hit = test::castThroughPixel(world, camera, a.T_world, u + i, v + j);
       if (!hit)
       {
         return false;
       }
-      if (targets.empty())
+      if (!first)
       {
-        surface = hit->primitive;
-        normal = hit->normal;
+        first = hit;
       }
-      else if (hit->primitive != surface || !hit->normal.isApprox(normal))
+      else if (!test::sameSurface(*hit, *first))
       {
         return false;
       }
@@ -234,10 +232,7 @@ bool residualShift(const SyntheticWorld& world, const StereoCamera& camera, cons
       {
         return false;
       }
-      const Eigen::Vector3d origin = b.T_world.translation();
-      const double distance = (hit->point - origin).norm();
-      const auto seen = world.intersect(origin, hit->point - origin);
-      if (!seen || std::abs(seen->distance - distance) > 1e-6 * distance + 1e-6)
+      if (!test::seenFrom(world, b.T_world.translation(), hit->point))
       {
         return false;  // occluded in b
       }
@@ -339,10 +334,7 @@ TEST(SyntheticWorld, StreetViewsAgreeWithGroundTruthToSubPixel)
     {
       continue;
     }
-    const Eigen::Vector3d ray =
-        left.T_world.linear() *
-        Eigen::Vector3d((u - options.camera.cx) / options.camera.fx, (v - options.camera.cy) / options.camera.fy, 1.0);
-    const auto hit = world.intersect(left.T_world.translation(), ray);
+    const auto hit = test::castThroughPixel(world, options.camera, left.T_world, u, v);
     if (!hit)
     {
       continue;
