@@ -99,9 +99,9 @@ estimator:
   # Huber kernel width [px]
   huber_threshold_px: 1.0
   # factor applied to the motion covariance at a residual of 0.2 px
-  covariance_scale: 20.0
+  covariance_scale: 28.0
   # the factor grows as (residual / 0.2 px) to this power (0 = constant)
-  covariance_residual_exponent: 3.5
+  covariance_residual_exponent: 3.0
   # a motion that owes more than this share of its information along some direction to one point fails (1: no check)
   max_point_information_share: 0.99
   # lower bound of the residual standard deviation in the covariance [px]
@@ -177,9 +177,9 @@ window:
   # a refined keyframe's motion covariance from the window's marginal
   window_covariance: true
   # factor applied to the window's motion covariance at a residual of 0.2 px
-  covariance_scale: 20.0
+  covariance_scale: 28.0
   # the factor grows as (residual / 0.2 px) to this power (0 = constant)
-  covariance_residual_exponent: 4.5
+  covariance_residual_exponent: 3.5
 
 imu:
   # rotation of the motion prediction from the gyro (needs gyro samples); false: constant velocity only

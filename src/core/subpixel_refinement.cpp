@@ -184,11 +184,18 @@ bool SubpixelRefiner::refine(const cv::Mat& target, const cv::Point& start, cv::
   std::array<bool, 9> known{};  // cost[i] carried over from the last 3x3 neighbourhood
   for (int shift = 0;; ++shift)
   {
-    int best = 4;
+    // Every cost of the block first, then its minimum. (Compared while they were filled in, the
+    // neighbours left of and above the start met the centre's cost before it was computed, 0, so
+    // the descent could never start towards them: the fit was clamped at the start, biased to +x
+    // and +y, until 2026-12-24.)
     for (int i = 0; i < 9; ++i)
     {
       if (!known[i])
         cost[i] = this->cost(target, cv::Point(centre.x + i % 3 - 1, centre.y + i / 3 - 1), patch_cost);
+    }
+    int best = 4;
+    for (int i = 0; i < 9; ++i)
+    {
       if (cost[i] < cost[best])
         best = i;
     }

@@ -272,6 +272,33 @@ TEST(RefineMatch, SlidesToTheMinimumFromAnOffCorner)
   EXPECT_EQ(refined, cv::Point2f(78.0f, 61.0f));
 }
 
+TEST(RefineMatch, SlidesFromTheStartInEveryDirection)
+{
+  // The true position 1.2 px from the matched corner towards each of its eight neighbours: the
+  // first step of the integer search must be able to go to any of them. Until 2026-12-24 it could
+  // not go left or up (those costs were compared before the centre's was known), and the fit was
+  // clamped half a pixel from the start: 1.2 px from the truth for the left and up directions.
+  const cv::Mat texture = smoothTexture(160, 120, 8);
+  const cv::Mat anchor = to8(texture);
+  const cv::Point anchor_point(80, 60);
+  RefinementParams params;
+  params.patch_radius_px = 3;  // the smooth texture is located to 0.25 px with the 7x7 patch (see RecoversTheShift)
+  for (int dy = -1; dy <= 1; ++dy)
+  {
+    for (int dx = -1; dx <= 1; ++dx)
+    {
+      if (dx == 0 && dy == 0)
+        continue;
+      const cv::Point2d shift(1.2 * dx, 1.2 * dy);
+      const cv::Mat target = shifted(texture, shift.x, shift.y);
+      cv::Point2f refined;
+      ASSERT_TRUE(refineMatch(anchor, anchor_point, target, anchor_point, params, refined)) << "towards " << shift;
+      EXPECT_NEAR(refined.x, anchor_point.x + shift.x, 0.25) << "towards " << shift;
+      EXPECT_NEAR(refined.y, anchor_point.y + shift.y, 0.25) << "towards " << shift;
+    }
+  }
+}
+
 TEST(RefineMatch, FlatPatchReturnsFalseAndTheStart)
 {
   const cv::Mat flat(100, 100, CV_8U, cv::Scalar(128));

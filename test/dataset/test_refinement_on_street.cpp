@@ -1,9 +1,8 @@
 // The core's sub-pixel refinement on the rendered street, against the exact right-image position
 // of each left FAST corner's scene point: unbiased where the patch shows one surface, biased
 // towards the nearer surface where it spans a depth edge. The second is a property of any patch
-// comparison, not of the refiner (an exhaustive search shows it more strongly). It is a small
-// part of the disparity offset the odometry learns on the rendered drives, where the true offset
-// is zero (README, The patch across a depth edge).
+// comparison, not of the refiner (an exhaustive search shows it more strongly). Measured with the
+// refiner's descent as mended on 2026-12-24 (README, The refiner's descent).
 
 #include "msd_vo/core/subpixel_refinement.h"
 #include "msd_vo/dataset/synthetic_sequence.h"
@@ -14,6 +13,7 @@
 #include <opencv2/features2d.hpp>
 
 #include <cmath>
+#include <iostream>
 #include <limits>
 #include <vector>
 
@@ -174,6 +174,14 @@ RefinementErrors measureRefinementErrors(int radius)
       }
     }
   }
+  auto print = [](const char* name, const SignedErrors& e) {
+    std::cout << "  " << name << ": " << e.values.size() << " within 1 px (" << e.gross << " beyond), mean " << e.mean()
+              << " px (standard error " << e.standardError() << "), RMS " << e.rms() << " px\n";
+  };
+  std::cout << "patch radius " << radius << ":\n";
+  print("one surface", errors.one_surface);
+  print("two surfaces", errors.two_surfaces);
+  print("two surfaces, exhaustive search", errors.two_exhaustive);
   return errors;
 }
 
@@ -191,10 +199,12 @@ const RefinementErrors& formerPatchErrors()
   return errors;
 }
 
-// Default patch (5x5), measured: 2028 corners within 1 px (9 more beyond), mean +0.003 px
-// (standard error 0.002), RMS 0.096 px; seeds 3, 5 and 7 gave means of -0.003 to +0.003. A bias
-// subtracted with the wrong sign or a parabola vertex fitted the wrong way round fails the mean or
-// the RMS.
+// Default patch (5x5), measured at seed 1: 2025 corners within 1 px (10 more beyond), mean
+// +0.001 px (standard error 0.002), RMS 0.100 px. A bias subtracted with the wrong sign or a
+// parabola vertex fitted the wrong way round fails the mean or the RMS. The descent that could not
+// go left or up (before 2026-12-24) read +0.003 px here, from the integer positions nearest the
+// truth, and +0.02 px from the matched corners: RefineMatch.SlidesFromTheStartInEveryDirection
+// catches it.
 TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 {
   ASSERT_EQ(RefinementParams().patch_radius_px, 2) << "the figures below are for the default patch";
@@ -206,34 +216,30 @@ TEST(RefinementOnStreet, MatchesOfOneSurfaceAreUnbiased)
 }
 
 // Foreground fattening: a patch around a corner next to a nearer surface fits where the nearer
-// surface moves, so the right-image x comes out too small (the disparity too large). It shows most
-// clearly with the former 7x7 patch. Measured: 776 corners within 1 px (41 more beyond), refiner
-// -0.027 px (standard error 0.009), RMS 0.25 px (one surface: 0.103 px); the exhaustive search
-// -0.105 px. Seeds 3, 5 and 7: refiner -0.032, -0.022 and -0.015 px (standard errors 0.010),
-// exhaustive search -0.08 to -0.10 px. Times the share of such corners that is +0.008 px of the
-// learnt disparity offset of the rendered drives (+0.011 to +0.042 px, where the truth is 0): a
-// small part of it.
+// surface moves, so the right-image x comes out too small (the disparity too large). Measured with
+// the 7x7 patch: 737 corners within 1 px (59 more beyond), refiner -0.029 px (standard error
+// 0.009), RMS 0.26 px (one surface: 0.107 px); the exhaustive search -0.082 px. The 5x5 patch:
+// 687 corners (51 beyond), -0.025 px (standard error 0.010), RMS 0.26 px; exhaustive -0.075 px.
 TEST(RefinementOnStreet, PatchesAcrossADepthEdgeSeeTheNearerSurface)
 {
-  const RefinementErrors& errors = formerPatchErrors();
-  ASSERT_GE(errors.two_surfaces.values.size(), 500u);
-  EXPECT_LT(errors.two_surfaces.mean(), -2.0 * errors.two_surfaces.standardError());
-  EXPECT_LT(errors.two_exhaustive.mean(), -0.04);
-  EXPECT_GT(errors.two_surfaces.rms(), 2.0 * errors.one_surface.rms());
+  for (const RefinementErrors* errors : { &formerPatchErrors(), &defaultPatchErrors() })
+  {
+    ASSERT_GE(errors->two_surfaces.values.size(), 500u);
+    EXPECT_LT(errors->two_surfaces.mean(), -2.0 * errors->two_surfaces.standardError());
+    EXPECT_LT(errors->two_exhaustive.mean(), -0.04);
+    EXPECT_GT(errors->two_surfaces.rms(), 2.0 * errors->one_surface.rms());
+  }
 }
 
-// The default 5x5 patch: fewer corners have a patch across a depth edge (712 against 776 of
-// 2740 and 2731 within 1 px) and the refiner's bias on those is a third (-0.0095 px, standard error
-// 0.009, against -0.027 px); seeds 3, 5 and 7: -0.018, -0.016 and -0.006 px against -0.032, -0.022
-// and -0.015 px. On one surface it is no noisier (RMS 0.096 against 0.103 px). The exhaustive
-// search over +-1 px stays biased with the smaller patch (-0.087 px); the refiner, which only
-// compares the whole-pixel positions next to the matched one before its parabola, much less.
-TEST(RefinementOnStreet, TheDefaultPatchIsLessBiasedAtDepthEdges)
+// The default 5x5 patch spans fewer depth edges (687 against 737 of the corners within 1 px) and is
+// no noisier on one surface (RMS 0.100 against 0.107 px); at a depth edge it is about as biased
+// (-0.025 against -0.029 px). Before the descent was mended it read -0.0095 against -0.027 px:
+// that difference was the descent's, not the patch's.
+TEST(RefinementOnStreet, TheDefaultPatchSpansFewerDepthEdges)
 {
   const RefinementErrors& small = defaultPatchErrors();
   const RefinementErrors& former = formerPatchErrors();
   EXPECT_LT(small.two_surfaces.values.size(), former.two_surfaces.values.size());
-  EXPECT_GT(small.two_surfaces.mean(), former.two_surfaces.mean() + 0.01);
   EXPECT_LT(small.one_surface.rms(), 1.1 * former.one_surface.rms());
 }
 

@@ -71,13 +71,15 @@ struct EstimatorParams
   /// equations assume independent pixel errors; real matches share errors (calibration,
   /// refinement, the disparity offset) that do not average out over a hundred inliers. 20 was
   /// calibrated on the first half of KITTI raw 2011_09_26_drive_0001 against its GPS/INS ground
-  /// truth moved to the image times (mean NEES 132 -> 6.6 as a constant factor).
-  double covariance_scale = 20.0;
+  /// truth moved to the image times (mean NEES 132 -> 6.6 as a constant factor); 28 since the
+  /// refiner's descent was mended on 2026-12-24 (first half 5.9 with the exponents below).
+  double covariance_scale = 28.0;
   /// The factor grows as (residual / 0.2 px) to this power [-], 0-10 (0: constant); see
   /// covarianceCalibration(). Fitted on the first half of the synthetic street, to the nearest 0.5:
   /// 3 with the 7x7 refinement patch (a constant factor of 20 left its NEES at 1.1, 3 gave 7.2
-  /// frame-to-frame), 3.5 with the 5x5 patch since 2026-12-24 (5.9; the KITTI frames read 5.8).
-  double covariance_residual_exponent = 3.5;
+  /// frame-to-frame), 3.5 with the 5x5 patch since 2026-12-24 (5.9; the KITTI frames read 5.8),
+  /// 3 with the mended descent and the scale 28 (6.4; 4.5 with 2.5).
+  double covariance_residual_exponent = 3.0;
   /// A motion that owes more than this share of its information along some direction to a single
   /// inlier fails as Unverifiable, in (0, 1] (1: no check): no other point can confirm that one,
   /// and a point on a moving object would then move the estimate unnoticed (a truck hiding all of

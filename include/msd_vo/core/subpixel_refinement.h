@@ -45,8 +45,9 @@ struct RefinementParams
 {
   bool enabled = true;     ///< refine matched positions to sub-pixel accuracy
   /// Compared patch is (2r+1) x (2r+1) [px]. 2 (5x5) measured better than 3 with the sliding
-  /// window on the KITTI clips' rotation and on most rendered drives (README, The 5x5 refinement
-  /// patch); on a smooth texture it is less precise (test_subpixel_refinement).
+  /// window on five of seven rendered drives and on kitti_odom06_0050's rotation; 3 is better on
+  /// kitti_raw_0001 (README, The refiner's descent); on a smooth texture 2 is less precise
+  /// (test_subpixel_refinement).
   int patch_radius_px = 2;
   int max_shift_px = 2;    ///< how far the integer minimum may move from the matched corner [px]
   /// A target image brighter or darker than the anchor image by at least this fraction (median

@@ -59,11 +59,12 @@ struct WindowParams
   bool window_covariance = true;
   /// Calibration factor of the window covariance at a residual of 0.2 px [-], > 0 (see
   /// covarianceCalibration() and estimator/covariance_scale).
-  double covariance_scale = 20.0;
+  double covariance_scale = 28.0;
   /// The factor grows as (residual / 0.2 px) to this power [-], 0-10 (0: constant). Fitted on the
   /// first half of the synthetic street, to the nearest 0.5: 3.5 with the 7x7 refinement patch
-  /// (NEES 0.8 with a constant 20, 6.3 with 3.5), 4.5 with the 5x5 patch since 2026-12-24 (6.1).
-  double covariance_residual_exponent = 4.5;
+  /// (NEES 0.8 with a constant 20, 6.3 with 3.5), 4.5 with the 5x5 patch since 2026-12-24 (6.1),
+  /// 3.5 with the mended refiner descent and the scale 28 (5.7; 4.3 with 3).
+  double covariance_residual_exponent = 3.5;
 
   /// @return empty when consistent, otherwise what to change.
   std::string validate() const;
