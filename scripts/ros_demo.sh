@@ -205,7 +205,11 @@ record_pid="${pids[-1]}"
 wait_for "rosbag record" 30 "'/ros_demo_recorder' in subs.get('/stereo_odometry/odometry', [])"
 
 say "5/6 playing the bag at rate ${rate} (rosbag play --clock)"
-start "${ROS_LOG_DIR}/play.log" rosrun rosbag play --clock -d 0.5 -r "${rate}" "${bag}"
+# -d: the odometry subscribes before the play starts, but its connections to the player's new
+# publishers are made after the player advertises; with 0.5 s a fresh-clone run on 2026-12-24 lost
+# the first 6 frames that way (the rostests wait 1.5 s for the same reason, bag_regression.py).
+# --wait-for-subscribers cannot be used here: without rviz nobody subscribes the ground truth.
+start "${ROS_LOG_DIR}/play.log" rosrun rosbag play --clock -d 1.5 -r "${rate}" "${bag}"
 play_pid="${pids[-1]}"
 wait "${play_pid}" || fail "rosbag play failed (see ${ROS_LOG_DIR}/play.log)"
 sleep 2  # the odometry of the last frames is still on its way

@@ -72,7 +72,7 @@ struct EstimatorParams
   /// refinement, the disparity offset) that do not average out over a hundred inliers. 20 was
   /// calibrated on the first half of KITTI raw 2011_09_26_drive_0001 against its GPS/INS ground
   /// truth moved to the image times (mean NEES 132 -> 6.6 as a constant factor); 28 since the
-  /// refiner's descent was mended on 2026-12-24 (first half 5.9 with the exponents below).
+  /// refiner's descent was mended on 2026-12-24 (first half 5.8 with the exponents below).
   double covariance_scale = 28.0;
   /// The factor grows as (residual / 0.2 px) to this power [-], 0-10 (0: constant); see
   /// covarianceCalibration(). Fitted on the first half of the synthetic street, to the nearest 0.5:
