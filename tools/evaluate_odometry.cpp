@@ -35,7 +35,9 @@ const char* const kUsage =
     "  - RPE over consecutive frames and over a path distance (pairs picked as evo does);\n"
     "  - the direction of travel, the ground truth's minus the estimate's as the camera sees it\n"
     "    (lateral, vertical; pairs of frames 1 m apart): a constant offset is an angle between\n"
-    "    the camera and the frame the ground truth gives for it (a GPS/INS-to-camera calibration).\n"
+    "    the camera and the frame the ground truth gives for it (a GPS/INS-to-camera calibration);\n"
+    "    the KITTI metric of the estimate turned by the mean offset says what that offset costs\n"
+    "    (a diagnosis only: the turn is measured on the same ground truth).\n"
     "With only GT_POSES it prints the frame count and path length (and plots with --plot).\n"
     "\n"
     "Options";

@@ -184,8 +184,9 @@ std::string directionLine(const char* name, const ErrorStatistics& stats, const 
          fixed(stats.std_dev, 3) + "; +: the ground truth heads further " + positive + ")\n";
 }
 
-std::string formatTravelDirection(const TravelDirectionOffset& direction)
+std::string formatTravelDirection(const EvaluationReport& report)
 {
+  const TravelDirectionOffset& direction = report.travel_direction;
   std::ostringstream out;
   out << "\nDirection of travel, ground truth minus estimate (" << direction.pairs << " frame pairs "
       << direction.pair_distance << " m apart on the ground truth)\n";
@@ -198,6 +199,18 @@ std::string formatTravelDirection(const TravelDirectionOffset& direction)
   out << directionLine("vertical ", direction.vertical, "down");
   out << "  (a constant offset is an angle between the camera and the frame the ground truth gives for it,\n"
          "   e.g. its GPS/INS-to-camera calibration; it adds to t_err in proportion to the length)\n";
+  if (report.has_kitti_without_direction_offset)
+  {
+    const KittiMetricResult& turned = report.kitti_without_direction_offset;
+    const bool nominal = turned.rule == SegmentRule::ShortSequence;
+    out << "  KITTI metric of the estimate turned by this mean offset: t_err "
+        << fixed(turned.translation_error_percent, 3) << " %, r_err " << fixed(turned.rotation_error_deg_per_m, 5)
+        << " deg/m";
+    if (nominal)
+      out << " (nominal " << fixed(turned.translation_error_percent_nominal, 3) << " %, "
+          << fixed(turned.rotation_error_deg_per_m_nominal, 5) << " deg/m)";
+    out << "\n  (what the offset costs; a diagnosis, not a result: the turn is measured on this ground truth)\n";
+  }
   return out.str();
 }
 
@@ -255,6 +268,12 @@ EvaluationReport evaluateTrajectory(const std::vector<Eigen::Isometry3d>& ground
   distance.pairs_from_reference = params.rpe_pairs_from_reference;
   report.rpe_distance = computeRpe(ground_truth, estimate, distance);
   report.travel_direction = computeTravelDirectionOffset(ground_truth, estimate);
+  if (report.travel_direction.pairs > 0)
+  {
+    report.kitti_without_direction_offset = computeKittiMetric(
+        ground_truth, withoutTravelDirectionOffset(estimate, report.travel_direction), params.kitti);
+    report.has_kitti_without_direction_offset = true;
+  }
   return report;
 }
 
@@ -337,7 +356,7 @@ std::string formatReportText(const EvaluationReport& report)
     out << "  rotation    rmse " << fixed(rpe->rotation.rmse, 4) << " deg   mean " << fixed(rpe->rotation.mean, 4)
         << " deg   max " << fixed(rpe->rotation.max, 4) << " deg\n";
   }
-  out << formatTravelDirection(report.travel_direction);
+  out << formatTravelDirection(report);
   return out.str();
 }
 
@@ -391,6 +410,16 @@ std::string formatReportJson(const EvaluationReport& report)
     json.field("pairs", direction.pairs);
     writeStatisticsObject(json, "lateral", direction.lateral, "deg");
     writeStatisticsObject(json, "vertical", direction.vertical, "deg");
+    if (report.has_kitti_without_direction_offset)
+    {
+      const KittiMetricResult& turned = report.kitti_without_direction_offset;
+      json.beginObject("kitti_without_offset");
+      json.field("translation_error_percent", turned.translation_error_percent);
+      json.field("rotation_error_deg_per_m", turned.rotation_error_deg_per_m);
+      json.field("translation_error_percent_nominal", turned.translation_error_percent_nominal);
+      json.field("rotation_error_deg_per_m_nominal", turned.rotation_error_deg_per_m_nominal);
+      json.endObject();
+    }
     json.endObject();
   }
   json.endObject();

@@ -226,4 +226,20 @@ TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isom
   return result;
 }
 
+std::vector<Eigen::Isometry3d> withoutTravelDirectionOffset(const std::vector<Eigen::Isometry3d>& estimate,
+                                                            const TravelDirectionOffset& offset)
+{
+  if (offset.pairs == 0 || !std::isfinite(offset.lateral.mean) || !std::isfinite(offset.vertical.mean))
+    throw std::runtime_error("no travel direction offset to take out: it was measured on no frame pair");
+  // The ground truth heads further right (+x) by a turn about +y, further down (+y) by one about -x.
+  const Eigen::Matrix3d turn =
+      (Eigen::AngleAxisd(offset.lateral.mean / kRadToDeg, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(-offset.vertical.mean / kRadToDeg, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  std::vector<Eigen::Isometry3d> turned = estimate;
+  for (Eigen::Isometry3d& pose : turned)
+    pose.linear() = pose.linear() * turn.transpose();
+  return turned;
+}
+
 }  // namespace msd_vo

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -329,6 +330,19 @@ std::vector<Eigen::Isometry3d> withTurnedCameraFrame(std::vector<Eigen::Isometry
   return poses;
 }
 
+// The ground truth's motions chained with an extra yaw of drift_deg_per_m for each metre driven.
+std::vector<Eigen::Isometry3d> withYawDrift(const std::vector<Eigen::Isometry3d>& ground_truth, double drift_deg_per_m)
+{
+  std::vector<Eigen::Isometry3d> estimate{ ground_truth.front() };
+  for (std::size_t i = 1; i < ground_truth.size(); ++i)
+  {
+    Eigen::Isometry3d step = ground_truth[i - 1].inverse() * ground_truth[i];
+    step.linear() = yaw(drift_deg_per_m * kDegToRad * step.translation().norm()) * step.linear();
+    estimate.push_back(estimate.back() * step);
+  }
+  return estimate;
+}
+
 TEST(TravelDirection, IdenticalTrajectoriesHaveNoOffset)
 {
   const std::vector<Eigen::Isometry3d> poses = windingTrajectory(40);
@@ -359,6 +373,36 @@ TEST(TravelDirection, ATurnedCameraFrameIsAConstantOffset)
   // The offset adds translational error in proportion to the length, about no rotational error.
   const KittiMetricResult metric = computeKittiMetric(withTurnedCameraFrame(estimate, yaw(0.4 * kDegToRad)), estimate);
   EXPECT_NEAR(metric.translation_error_percent, 100.0 * 0.4 * kDegToRad, 0.02);
+}
+
+TEST(TravelDirection, TakingTheOffsetOutLeavesTheDriftAlone)
+{
+  // The ground truth's frame turned 0.3 deg right and 0.2 deg down against a drifting estimate
+  // (0.0005 deg/m of yaw): the offset costs about 0.6 % of t_err (0.36 deg), and taking it out
+  // leaves the drift's error, which the turn barely changes.
+  const std::vector<Eigen::Isometry3d> ground_truth = windingTrajectory(200);
+  const std::vector<Eigen::Isometry3d> estimate = withYawDrift(ground_truth, 0.0005);
+  const Eigen::Matrix3d turn =
+      yaw(0.3 * kDegToRad) * Eigen::AngleAxisd(-0.2 * kDegToRad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const std::vector<Eigen::Isometry3d> calibrated = withTurnedCameraFrame(ground_truth, turn);
+  const TravelDirectionOffset offset = computeTravelDirectionOffset(calibrated, estimate);
+  EXPECT_NEAR(offset.lateral.mean, 0.3, 0.02);
+  EXPECT_NEAR(offset.vertical.mean, 0.2, 0.02);
+
+  const KittiMetricResult drift_only = computeKittiMetric(ground_truth, estimate);
+  const KittiMetricResult with_offset = computeKittiMetric(calibrated, estimate);
+  const KittiMetricResult taken_out = computeKittiMetric(calibrated, withoutTravelDirectionOffset(estimate, offset));
+  EXPECT_GT(drift_only.translation_error_percent, 0.01);
+  EXPECT_GT(with_offset.translation_error_percent, drift_only.translation_error_percent + 0.4);
+  std::cout << "drift only " << drift_only.translation_error_percent << " %, with the offset "
+            << with_offset.translation_error_percent << " %, taken out " << taken_out.translation_error_percent << " %\n";
+  EXPECT_NEAR(taken_out.translation_error_percent, drift_only.translation_error_percent,
+              0.05 * drift_only.translation_error_percent);
+  EXPECT_NEAR(taken_out.rotation_error_deg_per_m, drift_only.rotation_error_deg_per_m,
+              0.05 * drift_only.rotation_error_deg_per_m);
+
+  // Without a measured offset there is nothing to take out.
+  EXPECT_THROW(withoutTravelDirectionOffset(estimate, TravelDirectionOffset()), std::runtime_error);
 }
 
 TEST(TravelDirection, DrivingBackwardsWrapsTheAzimuth)
@@ -396,14 +440,15 @@ TEST(EvaluationReport, TextAndJsonNameTheFigures)
   for (const char* expected : { "frames               64", "63.00 m", "short sequence", "t_err", " %\n",
                                 "ATE (alignment se3)", "RPE (delta 1 frame, 63 pairs)", "RPE (delta 10 m",
                                 "Direction of travel, ground truth minus estimate (62 frame pairs 1 m apart",
-                                "  lateral  0.000 +- 0.000 deg" })
+                                "  lateral  0.000 +- 0.000 deg",
+                                "KITTI metric of the estimate turned by this mean offset: t_err 1.000 %" })
   {
     EXPECT_NE(text.find(expected), std::string::npos) << expected << "\n" << text;
   }
   const std::string json = formatReportJson(report);
   for (const char* expected : { "\"title\": \"test \\\"run\\\"\"", "\"frames\": 64", "\"rule\": \"short_sequence\"",
                                 "\"alignment\": \"se3\"", "\"rpe_per_frame\": {", "\"translation_error_percent\": 1",
-                                "\"travel_direction\": {", "\"pair_distance_m\": 1" })
+                                "\"travel_direction\": {", "\"pair_distance_m\": 1", "\"kitti_without_offset\": {" })
   {
     EXPECT_NE(json.find(expected), std::string::npos) << expected << "\n" << json;
   }
@@ -422,6 +467,8 @@ TEST(EvaluationReport, TextAndJsonNameTheFigures)
   EXPECT_EQ(still_json.find("nan"), std::string::npos) << still_json;
   const std::string still_text = formatReportText(evaluateTrajectory(still, still));
   EXPECT_NE(still_text.find("n/a: the ground truth moves too little for a pair"), std::string::npos) << still_text;
+  EXPECT_EQ(still_text.find("turned by this mean offset"), std::string::npos) << still_text;
+  EXPECT_EQ(still_json.find("kitti_without_offset"), std::string::npos) << still_json;
 
   const std::string gt_only = formatReportText(describeGroundTruth(ground_truth, "gt"));
   EXPECT_NE(gt_only.find("63.00 m (ground truth)"), std::string::npos) << gt_only;

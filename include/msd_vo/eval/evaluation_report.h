@@ -35,6 +35,10 @@ struct EvaluationReport
   RpeResult rpe_per_frame;         ///< RPE over consecutive frames (delta 1 frame)
   RpeResult rpe_distance;          ///< RPE over EvaluationParams::rpe_distance metres
   TravelDirectionOffset travel_direction;  ///< ground truth's direction of travel against the estimate's
+  /// the KITTI metric of the estimate turned by travel_direction's mean (withoutTravelDirectionOffset()):
+  /// the share of kitti's error the constant offset makes; only when travel_direction has pairs
+  bool has_kitti_without_direction_offset = false;
+  KittiMetricResult kitti_without_direction_offset;
 };
 
 /**

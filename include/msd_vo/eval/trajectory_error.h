@@ -164,6 +164,23 @@ TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isom
                                                    const std::vector<Eigen::Isometry3d>& estimate,
                                                    double pair_distance = 1.0);
 
+/**
+ * @brief The estimate with its camera frame turned by a travel direction offset: every pose's
+ * orientation is right-multiplied by the inverse of the turn that takes the estimate's mean
+ * direction of travel to the ground truth's (the heading by offset.lateral, then the elevation by
+ * offset.vertical), its positions kept.
+ *
+ * The KITTI metric of the result tells how much of the translational error the constant offset
+ * (the camera-to-ground-truth calibration) makes; it is a diagnosis, not a result, since the turn
+ * is measured against the same ground truth.
+ * @param estimate camera-to-world poses of the estimate [m]
+ * @param offset the offset computeTravelDirectionOffset() measured for it
+ * @return the turned estimate
+ * @throws std::runtime_error when the offset has no pairs (NaN means)
+ */
+std::vector<Eigen::Isometry3d> withoutTravelDirectionOffset(const std::vector<Eigen::Isometry3d>& estimate,
+                                                            const TravelDirectionOffset& offset);
+
 }  // namespace msd_vo
 
 #endif  // MSD_VO_EVAL_TRAJECTORY_ERROR_H
