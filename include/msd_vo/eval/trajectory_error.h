@@ -167,8 +167,8 @@ TravelDirectionOffset computeTravelDirectionOffset(const std::vector<Eigen::Isom
 /**
  * @brief The estimate with its camera frame turned by a travel direction offset: every pose's
  * orientation is right-multiplied by the inverse of the turn that takes the estimate's mean
- * direction of travel to the ground truth's (the heading by offset.lateral, then the elevation by
- * offset.vertical), its positions kept.
+ * direction of travel to the ground truth's (offset.lateral about +y, offset.vertical about -x),
+ * its positions kept.
  *
  * The KITTI metric of the result tells how much of the translational error the constant offset
  * (the camera-to-ground-truth calibration) makes; it is a diagnosis, not a result, since the turn
