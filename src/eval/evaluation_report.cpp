@@ -199,9 +199,9 @@ std::string formatTravelDirection(const EvaluationReport& report)
   out << directionLine("vertical ", direction.vertical, "down");
   out << "  (a constant offset is an angle between the camera and the frame the ground truth gives for it,\n"
          "   e.g. its GPS/INS-to-camera calibration; it adds to t_err in proportion to the length)\n";
-  if (report.has_kitti_without_direction_offset)
+  if (report.kitti_without_direction_offset)
   {
-    const KittiMetricResult& turned = report.kitti_without_direction_offset;
+    const KittiMetricResult& turned = *report.kitti_without_direction_offset;
     const bool nominal = turned.rule == SegmentRule::ShortSequence;
     out << "  KITTI metric of the estimate turned by this mean offset: t_err "
         << fixed(turned.translation_error_percent, 3) << " %, r_err " << fixed(turned.rotation_error_deg_per_m, 5)
@@ -231,6 +231,15 @@ void writeStatisticsObject(JsonWriter& json, const std::string& key, const Error
   json.beginObject(key);
   writeStatistics(json, stats, unit);
   json.endObject();
+}
+
+// The four mean errors of a KITTI metric, by the distance covered and by the nominal length.
+void writeKittiErrors(JsonWriter& json, const KittiMetricResult& kitti)
+{
+  json.field("translation_error_percent", kitti.translation_error_percent);
+  json.field("rotation_error_deg_per_m", kitti.rotation_error_deg_per_m);
+  json.field("translation_error_percent_nominal", kitti.translation_error_percent_nominal);
+  json.field("rotation_error_deg_per_m_nominal", kitti.rotation_error_deg_per_m_nominal);
 }
 
 void writeRpe(JsonWriter& json, const std::string& key, const RpeResult& rpe)
@@ -272,7 +281,6 @@ EvaluationReport evaluateTrajectory(const std::vector<Eigen::Isometry3d>& ground
   {
     report.kitti_without_direction_offset = computeKittiMetric(
         ground_truth, withoutTravelDirectionOffset(estimate, report.travel_direction), params.kitti);
-    report.has_kitti_without_direction_offset = true;
   }
   return report;
 }
@@ -377,10 +385,7 @@ std::string formatReportJson(const EvaluationReport& report)
     json.field("rule", ruleName(kitti.rule));
     json.field("rule_description", kitti.rule_description);
     json.field("segment_count", kitti.segment_count);
-    json.field("translation_error_percent", kitti.translation_error_percent);
-    json.field("rotation_error_deg_per_m", kitti.rotation_error_deg_per_m);
-    json.field("translation_error_percent_nominal", kitti.translation_error_percent_nominal);
-    json.field("rotation_error_deg_per_m_nominal", kitti.rotation_error_deg_per_m_nominal);
+    writeKittiErrors(json, kitti);
     json.beginArray("per_length");
     for (const SegmentLengthSummary& row : kitti.per_length)
     {
@@ -410,14 +415,10 @@ std::string formatReportJson(const EvaluationReport& report)
     json.field("pairs", direction.pairs);
     writeStatisticsObject(json, "lateral", direction.lateral, "deg");
     writeStatisticsObject(json, "vertical", direction.vertical, "deg");
-    if (report.has_kitti_without_direction_offset)
+    if (report.kitti_without_direction_offset)
     {
-      const KittiMetricResult& turned = report.kitti_without_direction_offset;
       json.beginObject("kitti_without_offset");
-      json.field("translation_error_percent", turned.translation_error_percent);
-      json.field("rotation_error_deg_per_m", turned.rotation_error_deg_per_m);
-      json.field("translation_error_percent_nominal", turned.translation_error_percent_nominal);
-      json.field("rotation_error_deg_per_m_nominal", turned.rotation_error_deg_per_m_nominal);
+      writeKittiErrors(json, *report.kitti_without_direction_offset);
       json.endObject();
     }
     json.endObject();

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,9 +37,8 @@ struct EvaluationReport
   RpeResult rpe_distance;          ///< RPE over EvaluationParams::rpe_distance metres
   TravelDirectionOffset travel_direction;  ///< ground truth's direction of travel against the estimate's
   /// the KITTI metric of the estimate turned by travel_direction's mean (withoutTravelDirectionOffset()):
-  /// the share of kitti's error the constant offset makes; only when travel_direction has pairs
-  bool has_kitti_without_direction_offset = false;
-  KittiMetricResult kitti_without_direction_offset;
+  /// the share of kitti's error the constant offset makes; empty when travel_direction has no pairs
+  std::optional<KittiMetricResult> kitti_without_direction_offset;
 };
 
 /**
