@@ -136,6 +136,8 @@ odometry:
   disparity_offset_std_px: 0.1
   # bound on the accumulated information of the learnt disparity offset [1/px^2]
   disparity_offset_max_information: 3000.0
+  # the learnt disparity offset is applied only while it differs from disparity_offset_px by more than this [px]
+  disparity_offset_min_px: 0.06
   # initial right-image scale correction: right-image u is moved by minus this times (u - cx) / cx [px]
   right_scale_px: 0.0
   # uncertainty (1 sigma) of the initial right-image scale correction [px]

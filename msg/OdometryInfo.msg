@@ -8,7 +8,7 @@ string status            # "ok", "first_frame", "invalid_input", "too_few_corner
 string reason            # why the status is not "ok" (empty when ok)
 bool ok                  # true when this frame's motion was estimated from the images
 bool reference_changed   # this frame became the reference frame for the next ones
-float64 disparity_offset_px  # disparity offset of the rectified pair learnt so far [px] (see config/msd_vo.yaml)
+float64 disparity_offset_px  # disparity offset of the rectified pair learnt so far [px], applied beyond odometry/disparity_offset_min_px (see config/msd_vo.yaml)
 float64 right_scale_px       # right-image scale correction learnt so far [px at the left image border]: the
                              # right-image u move by minus this times (u - cx) / cx, applied beyond
                              # odometry/right_scale_deadband_px (estimator/estimate_right_scale)

@@ -102,6 +102,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "uncertainty (1 sigma) of the initial disparity offset [px]");
   v.visit("odometry/disparity_offset_max_information", o.disparity_offset_max_information,
           "bound on the accumulated information of the learnt disparity offset [1/px^2]");
+  v.visit("odometry/disparity_offset_min_px", o.disparity_offset_min_px,
+          "the learnt disparity offset is applied only while it differs from disparity_offset_px by more than this [px]");
   v.visit("odometry/right_scale_px", o.right_scale_px,
           "initial right-image scale correction: right-image u is moved by minus this times (u - cx) / cx [px]");
   v.visit("odometry/right_scale_std_px", o.right_scale_std_px,

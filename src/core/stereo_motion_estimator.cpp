@@ -564,8 +564,8 @@ bool StereoMotionEstimator::degenerateSample(const std::vector<StereoCorresponde
 // scale and its information only.
 template <int G>
 bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                                              const std::vector<int>& inliers, double offset_prior_information,
-                                              const RightScalePrior& scale_prior, JointSolution* solution)
+                                              const std::vector<int>& inliers, const CorrectionPrior& offset_prior,
+                                              const CorrectionPrior& scale_prior, JointSolution* solution)
 {
   static_assert(G == 7 || G == 8, "the motion, the offset and optionally the right image's scale");
   static_cast<void>(scale_prior);  // G == 7: unused
@@ -677,10 +677,11 @@ bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const 
     VectorG delta = VectorG::Zero();
     if (with_offset)
     {
-      // Prior from the earlier frames: the offset correction is 0 with this information [1/px^2],
-      // in the units of these unweighted normal equations (times the residual variance).
-      schur(6, 6) += offset_prior_information * variance;
-      gradient(6) += offset_prior_information * variance * offset;
+      // Prior from the earlier frames: the offset correction is offset_prior.mean_px with this
+      // information [1/px^2], in the units of these unweighted normal equations (times the
+      // residual variance).
+      schur(6, 6) += offset_prior.information * variance;
+      gradient(6) += offset_prior.information * variance * (offset - offset_prior.mean_px);
       if constexpr (G == 8)
       {
         schur(7, 7) += scale_prior.information * variance;
@@ -719,7 +720,7 @@ bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const 
         if constexpr (G == 8)
         {
           // The scale's, with the motion and the offset marginalised out.
-          schur(6, 6) -= offset_prior_information * variance;
+          schur(6, 6) -= offset_prior.information * variance;
           schur(7, 7) -= scale_prior.information * variance;
           const Eigen::Matrix<double, 6, 2> coupling = schur.template topRightCorner<6, 2>();
           Eigen::LLT<Matrix6d> motion_block;
@@ -737,7 +738,7 @@ bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const 
           // The motion is known better thanks to the prior on the offset: marginalise with it.
           solution->information = schur.template topLeftCorner<6, 6>() - schur.template topRightCorner<6, 1>() *
                                                                              schur.template bottomLeftCorner<1, 6>() / schur(6, 6);
-          schur(6, 6) -= offset_prior_information * variance;
+          schur(6, 6) -= offset_prior.information * variance;
           const Vector6d coupling = schur.template topRightCorner<6, 1>();
           Eigen::LLT<Matrix6d> motion_block;
           const double marginal = factorise(schur.template topLeftCorner<6, 6>(), &motion_block) ?
@@ -763,12 +764,12 @@ bool StereoMotionEstimator::refineJointlyWith(const StereoCamera& camera, const 
 }
 
 bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                                          const std::vector<int>& inliers, double offset_prior_information,
-                                          const RightScalePrior& scale_prior, JointSolution* solution)
+                                          const std::vector<int>& inliers, const CorrectionPrior& offset_prior,
+                                          const CorrectionPrior& scale_prior, JointSolution* solution)
 {
   // The motion with the scale correction the observations carry (what the caller applies), so that
   // a correction the caller does not apply does not enter the motion either ...
-  if (!refineJointlyWith<7>(camera, data, inliers, offset_prior_information, scale_prior, solution))
+  if (!refineJointlyWith<7>(camera, data, inliers, offset_prior, scale_prior, solution))
     return false;
   if (!params_.estimate_disparity_offset || !params_.estimate_right_scale)
     return true;  // solution->scale and scale_information are 0
@@ -778,7 +779,7 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
   JointSolution with_scale;
   with_scale.cur_from_ref = solution->cur_from_ref;
   with_scale.offset = solution->offset;
-  if (refineJointlyWith<8>(camera, data, inliers, offset_prior_information, scale_prior, &with_scale))
+  if (refineJointlyWith<8>(camera, data, inliers, offset_prior, scale_prior, &with_scale))
   {
     solution->scale = with_scale.scale;
     solution->scale_information = with_scale.scale_information;
@@ -788,8 +789,8 @@ bool StereoMotionEstimator::refineJointly(const StereoCamera& camera, const std:
 
 MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
                                                const std::vector<StereoCorrespondence>& data,
-                                               const Eigen::Isometry3d& prior, double offset_prior_information,
-                                               const RightScalePrior& scale_prior)
+                                               const Eigen::Isometry3d& prior, const CorrectionPrior& offset_prior,
+                                               const CorrectionPrior& scale_prior)
 {
   MotionEstimate result;
   result.covariance = MotionEstimate::kUnknownVariance * Matrix6d::Identity();
@@ -1011,7 +1012,7 @@ MotionEstimate StereoMotionEstimator::estimate(const StereoCamera& camera,
   {
     JointSolution joint;
     joint.cur_from_ref = motion;
-    if (refineJointly(camera, data, inliers, offset_prior_information, scale_prior, &joint))
+    if (refineJointly(camera, data, inliers, offset_prior, scale_prior, &joint))
     {
       motion = joint.cur_from_ref;
       information = joint.information;

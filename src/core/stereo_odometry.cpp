@@ -73,6 +73,14 @@ Real scaleCorrected(Real u, double scale, double cx)
   return scale == 0.0 ? u : static_cast<Real>(u - scale * (u - cx) / cx);
 }
 
+/// The learnt disparity offset as applied: the configured one until the learnt one differs from it
+/// by more than OdometryParams::disparity_offset_min_px.
+double appliedDisparityOffset(double learnt, const OdometryParams& params)
+{
+  return std::abs(learnt - params.disparity_offset_px) > params.disparity_offset_min_px ? learnt
+                                                                                        : params.disparity_offset_px;
+}
+
 }  // namespace
 
 const char* toString(TrackingStatus status)
@@ -113,6 +121,7 @@ std::string OdometryParams::validate() const
       .inRangeAbove("odometry/failure_variance", failure_variance, 0.0, 1e12)
       .inRange("odometry/disparity_offset_px", disparity_offset_px, -5.0, 5.0)
       .inRange("odometry/disparity_offset_std_px", disparity_offset_std_px, 1e-6, 100.0)
+      .inRange("odometry/disparity_offset_min_px", disparity_offset_min_px, 0.0, 5.0)
       .inRange("odometry/right_scale_px", right_scale_px, -5.0, 5.0)
       .inRange("odometry/right_scale_std_px", right_scale_std_px, 1e-6, 100.0)
       .inRange("odometry/right_scale_deadband_px", right_scale_deadband_px, 0.0, 5.0);
@@ -428,11 +437,12 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
     result.times.total_ms = millisecondsSince(start);
     return result;
   }
-  // The scale prior is relative to the correction the correspondences carry (within the deadband
-  // the learnt one is not applied).
+  // The priors are relative to the corrections the correspondences carry (below its threshold the
+  // learnt offset is not applied, within its deadband the learnt scale).
   const MotionEstimate estimate = estimator_->estimate(
-      camera_, correspondences_, prior, disparity_offset_information_,
-      RightScalePrior{ right_scale_ - correspondence_scale_, right_scale_information_ });
+      camera_, correspondences_, prior,
+      CorrectionPrior{ disparity_offset_ - correspondence_offset_, disparity_offset_information_ },
+      CorrectionPrior{ right_scale_ - correspondence_scale_, right_scale_information_ });
   result.counts.inliers = static_cast<int>(estimate.inliers.size());
   result.point_share = estimate.largest_point_share;
   if (estimate.status == EstimateStatus::Unverifiable && prediction_ != PredictionSource::None)
@@ -473,7 +483,7 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   {
     // The estimator returns the correction with the earlier frames as its prior: adopt it, and
     // add this frame's information, bounded so that the estimate keeps following slow changes.
-    disparity_offset_ += estimate.disparity_offset_px;
+    disparity_offset_ = correspondence_offset_ + estimate.disparity_offset_px;
     disparity_offset_information_ = std::min(disparity_offset_information_ + estimate.disparity_offset_information,
                                              params_.odometry.disparity_offset_max_information);
   }
@@ -575,6 +585,7 @@ void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen
   const std::vector<cv::KeyPoint>& right = reference_->features[1].keypoints;
   const cv::Size size = reference_->image[0].size();
   const double scale = appliedRightScale(right_scale_, params_.odometry.right_scale_deadband_px);
+  const double offset = appliedDisparityOffset(disparity_offset_, params_.odometry);
   predicted.resize(reference_->stereo.size());
   for (std::size_t i = 0; i < reference_->stereo.size(); ++i)
   {
@@ -587,8 +598,7 @@ void StereoOdometry::predictReference(std::vector<cv::Point2f>& predicted, Eigen
     // Written out rather than scaleCorrected(): without a scale the arithmetic stays that of
     // before the scale existed (float difference first), bit for bit.
     const float pr = right[reference_->stereo[i].right].pt.x;
-    const double disparity = pl.x - pr + disparity_offset_ +
-                             (scale == 0.0 ? 0.0 : scale * (pr - disparity_offset_ - camera_.cx) / camera_.cx);
+    const double disparity = pl.x - pr + offset + (scale == 0.0 ? 0.0 : scale * (pr - offset - camera_.cx) / camera_.cx);
     const Eigen::Vector3d point = cur_from_ref_prior * camera_.triangulate(pl.x, pl.y, disparity);
     predicted[i] = cv::Point2f(-1.0f, -1.0f);
     if (point.z() <= 0.0)
@@ -605,7 +615,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
   reference_pixels_.clear();
   correspondence_keypoints_.clear();
   correspondence_right_.clear();
-  correspondence_offset_ = disparity_offset_;
+  correspondence_offset_ = appliedDisparityOffset(disparity_offset_, params_.odometry);
   correspondence_scale_ = appliedRightScale(right_scale_, params_.odometry.right_scale_deadband_px);
   const auto& left_ref = reference_->features[0].keypoints;
   const auto& right_ref = reference_->features[1].keypoints;
@@ -632,10 +642,11 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
       refiner.refine(reference_->image[1], right_ref[quad.right_ref].pt, pr_ref, ref_right_cost);
       refiner.refine(current_->image[1], right_cur[quad.right_cur].pt, pr_cur, cur_right_cost);
     }
-    // Undo the disparity offset learnt so far (see OdometryParams::disparity_offset_px), then the
-    // right-image scale as far as it is applied (OdometryParams::right_scale_deadband_px).
-    pr_ref.x -= static_cast<float>(disparity_offset_);
-    pr_cur.x -= static_cast<float>(disparity_offset_);
+    // Undo the disparity offset learnt so far as far as it is applied (OdometryParams::
+    // disparity_offset_min_px), then the right-image scale as far as it is applied
+    // (OdometryParams::right_scale_deadband_px).
+    pr_ref.x -= static_cast<float>(correspondence_offset_);
+    pr_cur.x -= static_cast<float>(correspondence_offset_);
     pr_ref.x = scaleCorrected(pr_ref.x, correspondence_scale_, camera_.cx);
     pr_cur.x = scaleCorrected(pr_cur.x, correspondence_scale_, camera_.cx);
     const double disparity = pl_ref.x - pr_ref.x;

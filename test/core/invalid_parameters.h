@@ -79,6 +79,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/disparity_offset_px", { "6", "-6" } },
     { "odometry/disparity_offset_std_px", { "0" } },
     { "odometry/disparity_offset_max_information", { "1" } },  // < 1 / disparity_offset_std_px^2 (100)
+    { "odometry/disparity_offset_min_px", { "-0.1", "6" } },
     { "odometry/right_scale_px", { "6", "-6" } },
     { "odometry/right_scale_std_px", { "0" } },
     { "odometry/right_scale_max_information", { "1", "1e13" } },  // < 1 / right_scale_std_px^2 (100), > 1e12

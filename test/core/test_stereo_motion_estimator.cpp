@@ -565,21 +565,26 @@ StereoMotionEstimator priorTestEstimator()
 
 TEST(StereoMotionEstimator, JointRefinementPriorHoldsTheOffset)
 {
-  // A strong prior (information 1e8 / px^2) keeps the correction at 0 on data without an offset
-  // and pulls it towards 0 on data with one.
+  // A strong prior (information 1e8 / px^2) holds the correction at the prior's mean on data
+  // without an offset: at 0, and at 0.04 px (an offset the earlier frames learnt but the caller
+  // does not apply yet, StereoOdometry's odometry/disparity_offset_min_px).
   const StereoCamera camera = kittiCamera();
   StereoMotionEstimator estimator = priorTestEstimator();
   const std::vector<StereoCorrespondence> clean = cleanTwoViewScene(22);
-  const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0);
-  const MotionEstimate held = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 1e8);
+  const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity());
+  const MotionEstimate held = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), CorrectionPrior{ 0.0, 1e8 });
+  const MotionEstimate held_off =
+      estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), CorrectionPrior{ 0.04, 1e8 });
   ASSERT_EQ(free_fit.status, EstimateStatus::Ok) << free_fit.reason;
   ASSERT_EQ(held.status, EstimateStatus::Ok) << held.reason;
+  ASSERT_EQ(held_off.status, EstimateStatus::Ok) << held_off.reason;
   // Free, the correction is noise of its own standard deviation (1 / sqrt(information)).
   ASSERT_GT(free_fit.disparity_offset_information, 0.0);
   const double sigma = 1.0 / std::sqrt(free_fit.disparity_offset_information);
   std::cout << "offset without prior " << free_fit.disparity_offset_px << " px, sigma " << sigma << " px" << std::endl;
   EXPECT_LT(std::abs(free_fit.disparity_offset_px), 3.0 * sigma);
   EXPECT_LT(std::abs(held.disparity_offset_px), 1e-3 * sigma);
+  EXPECT_NEAR(held_off.disparity_offset_px, 0.04, 1e-3 * sigma);
   // The prior does not count as this frame's information.
   EXPECT_NEAR(held.disparity_offset_information, free_fit.disparity_offset_information,
               0.05 * free_fit.disparity_offset_information);
@@ -639,9 +644,9 @@ TEST(StereoMotionEstimator, RightScalePriorHoldsTheCorrectionAtItsMean)
   const StereoCamera camera = kittiCamera();
   StereoMotionEstimator estimator = priorTestEstimator();
   const std::vector<StereoCorrespondence> clean = cleanTwoViewScene(24);
-  const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0);
-  const MotionEstimate held =
-      estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), 0.0, RightScalePrior{ 0.3, 1e8 });
+  const MotionEstimate free_fit = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity());
+  const MotionEstimate held = estimator.estimate(camera, clean, Eigen::Isometry3d::Identity(), CorrectionPrior(),
+                                                 CorrectionPrior{ 0.3, 1e8 });
   ASSERT_EQ(free_fit.status, EstimateStatus::Ok) << free_fit.reason;
   ASSERT_EQ(held.status, EstimateStatus::Ok) << held.reason;
   ASSERT_GT(free_fit.right_scale_information, 0.0);

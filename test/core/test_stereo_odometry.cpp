@@ -71,6 +71,28 @@ void feed(StereoOdometry& odometry, int first, int last, std::vector<FrameResult
   drive().feed(odometry, first, last, results);
 }
 
+/// The drive's right images moved by the affine map @p warp (2 x 3, cubic interpolation): a right
+/// camera that the calibration does not describe exactly.
+std::vector<cv::Mat> warpedRightImages(const cv::Mat& warp)
+{
+  const Drive& d = drive();
+  std::vector<cv::Mat> warped(d.right.size());
+  for (std::size_t i = 0; i < d.right.size(); ++i)
+    cv::warpAffine(d.right[i], warped[i], warp, d.right[i].size(), cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+  return warped;
+}
+
+/// Every frame of the drive with @p params and the right images @p right.
+std::vector<FrameResult> runWithRightImages(const StereoOdometryParams& params, const std::vector<cv::Mat>& right)
+{
+  const Drive& d = drive();
+  StereoOdometry odometry(d.options.camera, params);
+  std::vector<FrameResult> results;
+  for (std::size_t i = 0; i < d.left.size(); ++i)
+    results.push_back(odometry.process(d.left[i], right[i], d.stamp(static_cast<int>(i))));
+  return results;
+}
+
 /// Finite, symmetric (to rounding) and positive definite.
 ::testing::AssertionResult isCovariance(const Covariance6d& c)
 {
@@ -126,19 +148,13 @@ TEST(StereoOdometry, LearnsTheScaleOfARightCameraWithAnotherFocalLength)
   const double stretch_px = 1.0;
   const double cx = d.options.camera.cx;
   const double factor = 1.0 + stretch_px / cx;
-  const cv::Mat stretch = (cv::Mat_<double>(2, 3) << factor, 0.0, cx - factor * cx, 0.0, 1.0, 0.0);
-  std::vector<cv::Mat> stretched(d.right.size());
-  for (std::size_t i = 0; i < d.right.size(); ++i)
-    cv::warpAffine(d.right[i], stretched[i], stretch, d.right[i].size(), cv::INTER_CUBIC, cv::BORDER_REPLICATE);
+  const std::vector<cv::Mat> stretched =
+      warpedRightImages((cv::Mat_<double>(2, 3) << factor, 0.0, cx - factor * cx, 0.0, 1.0, 0.0));
 
   const auto run = [&](bool learn, const std::vector<cv::Mat>& right) {
     StereoOdometryParams params;
     params.estimator.estimate_right_scale = learn;
-    StereoOdometry odometry(d.options.camera, params);
-    std::vector<FrameResult> results;
-    for (std::size_t i = 0; i < d.left.size(); ++i)
-      results.push_back(odometry.process(d.left[i], right[i], d.stamp(static_cast<int>(i))));
-    return results;
+    return runWithRightImages(params, right);
   };
   const auto heading_error = [&](const std::vector<FrameResult>& results) {
     return rotationDistanceDeg(results.back().pose, d.ground_truth.back());
@@ -158,6 +174,40 @@ TEST(StereoOdometry, LearnsTheScaleOfARightCameraWithAnotherFocalLength)
   // On the drive as rendered the learnt value stays within the deadband: nothing is applied.
   for (std::size_t i = 0; i < plain.size(); ++i)
     EXPECT_LT(std::abs(plain[i].right_scale_px), StereoOdometryParams().odometry.right_scale_deadband_px) << "frame " << i;
+}
+
+TEST(StereoOdometry, AppliesALearntDisparityOffsetOnlyBeyondItsThreshold)
+{
+  // The drive's right images shifted right by 0.3 px (a rectification that leaves a disparity
+  // offset): every depth is biased, far points most, and with them the scale of the translation.
+  // The learnt offset passes odometry/disparity_offset_min_px within the first frames and removes
+  // most of that error; with a threshold it never passes, it is learnt but never applied.
+  const Drive& d = drive();
+  const double shift_px = 0.3;
+  const std::vector<cv::Mat> shifted = warpedRightImages((cv::Mat_<double>(2, 3) << 1.0, 0.0, shift_px, 0.0, 1.0, 0.0));
+  const auto run = [&](double min_px) {
+    StereoOdometryParams params;
+    params.odometry.disparity_offset_min_px = min_px;
+    return runWithRightImages(params, shifted);
+  };
+  const auto end_error = [&](const std::vector<FrameResult>& results) {
+    return translationDistance(results.back().pose, d.ground_truth.back());
+  };
+  const std::vector<FrameResult> applied = run(StereoOdometryParams().odometry.disparity_offset_min_px);
+  const std::vector<FrameResult> held = run(5.0);
+  for (std::size_t i = 1; i < applied.size(); ++i)
+  {
+    ASSERT_EQ(applied[i].status, TrackingStatus::Ok) << "frame " << i << ": " << applied[i].reason;
+    ASSERT_EQ(held[i].status, TrackingStatus::Ok) << "frame " << i << ": " << held[i].reason;
+  }
+  const std::vector<FrameResult>& plain = referenceRun();
+  std::cout << "right image shifted by " << shift_px << " px: learnt " << applied.back().disparity_offset_px
+            << " px, end point " << end_error(applied) << " m off; never applied: learnt "
+            << held.back().disparity_offset_px << " px, " << end_error(held) << " m off (not shifted: "
+            << end_error(plain) << " m)\n";
+  EXPECT_NEAR(applied.back().disparity_offset_px, shift_px, 0.1);
+  EXPECT_NEAR(held.back().disparity_offset_px, shift_px, 0.1);
+  EXPECT_LT(end_error(applied) - end_error(plain), 0.5 * (end_error(held) - end_error(plain)));
 }
 
 TEST(StereoOdometry, CovariancesAreFiniteSymmetricPositiveDefinite)

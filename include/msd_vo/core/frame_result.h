@@ -94,7 +94,9 @@ struct FrameResult
   Covariance6d pose_covariance = Covariance6d::Zero();
 
   bool reference_changed = false;  ///< this frame became the reference frame for the next ones
-  double disparity_offset_px = 0.0;  ///< disparity offset of the rectified pair learnt so far [px]
+  /// Disparity offset of the rectified pair learnt so far [px] (applied beyond
+  /// odometry/disparity_offset_min_px).
+  double disparity_offset_px = 0.0;
   /// Right-image scale correction learnt so far [px at u = 0] (estimator/estimate_right_scale;
   /// applied beyond odometry/right_scale_deadband_px).
   double right_scale_px = 0.0;

@@ -111,9 +111,10 @@ struct StereoCorrespondence
   Eigen::Vector2d ref_right = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
-/// @brief What earlier frames know of the right image's scale correction (estimate_right_scale),
-/// relative to the correction already applied to the observations.
-struct RightScalePrior
+/// @brief What earlier frames know of a correction of the right image (the disparity offset or the
+/// scale, estimate_disparity_offset / estimate_right_scale), relative to the correction already
+/// applied to the observations.
+struct CorrectionPrior
 {
   double mean_px = 0.0;      ///< the correction the earlier frames expect on top of the applied one [px]
   double information = 0.0;  ///< how well they know it [1/px^2]; 0: no prior
@@ -151,13 +152,14 @@ struct MotionEstimate
   int ransac_iterations_run = 0;   ///< RANSAC iterations run (<= ransac_iterations) [count]
   int gauss_newton_iterations = 0; ///< Gauss-Newton iterations of the refinement, all rounds [count]
   /// Disparity offset correction estimated on this frame [px] (estimate_disparity_offset): the right
-  /// u observations fit best shifted by minus this; 0 when not estimated.
+  /// u observations fit best shifted by minus this; it includes the prior (CorrectionPrior). 0 when
+  /// not estimated.
   double disparity_offset_px = 0.0;
   /// Information of disparity_offset_px from this frame's data alone [1/px^2]; 0 when not estimated.
   double disparity_offset_information = 0.0;
   /// Right-image scale correction estimated on this frame (estimate_right_scale) [px at u = 0]:
   /// the right u observations fit best moved by minus this times (u - cx) / cx; it includes the
-  /// prior (RightScalePrior). 0 when not estimated.
+  /// prior (CorrectionPrior). 0 when not estimated.
   double right_scale_px = 0.0;
   /// Information of right_scale_px from this frame's data alone [1/px^2]; 0 when not estimated.
   double right_scale_information = 0.0;
@@ -237,15 +239,14 @@ public:
    * @param camera the rectified stereo calibration of the current frame
    * @param data correspondences; ones with a non-finite value are ignored (never inliers)
    * @param prior initial guess for cur_from_ref, e.g. identity or the previous motion (constant velocity)
-   * @param offset_prior_information with estimate_disparity_offset: how well earlier frames already
-   *        know the disparity offset [1/px^2]; the observations are expected to be corrected by that
-   *        estimate, so the prior pulls this frame's correction towards 0 (0 = no prior)
+   * @param offset_prior with estimate_disparity_offset: the prior of this frame's disparity offset
+   *        correction, relative to the offset the observations are corrected by (information 0 = no prior)
    * @param scale_prior with estimate_right_scale: the prior of this frame's right-image scale correction
    * @return the motion, its covariance and statistics; never throws, never contains NaN
    */
   MotionEstimate estimate(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                          const Eigen::Isometry3d& prior, double offset_prior_information = 0.0,
-                          const RightScalePrior& scale_prior = RightScalePrior());
+                          const Eigen::Isometry3d& prior, const CorrectionPrior& offset_prior = CorrectionPrior(),
+                          const CorrectionPrior& scale_prior = CorrectionPrior());
 
   /**
    * @brief Stereo reprojection residual of one correspondence and its Jacobian.
@@ -349,14 +350,14 @@ private:
   /// as an unknown too, for its scale and scale_information only. False when the first cannot
   /// run or does not converge.
   bool refineJointly(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                     const std::vector<int>& inliers, double offset_prior_information,
-                     const RightScalePrior& scale_prior, JointSolution* solution);
+                     const std::vector<int>& inliers, const CorrectionPrior& offset_prior,
+                     const CorrectionPrior& scale_prior, JointSolution* solution);
   /// refineJointly() with G global parameters: the motion and the offset (7, solved to
   /// convergence), and the scale (8, one step from the 7's solution: scale and scale_information).
   template <int G>
   bool refineJointlyWith(const StereoCamera& camera, const std::vector<StereoCorrespondence>& data,
-                         const std::vector<int>& inliers, double offset_prior_information,
-                         const RightScalePrior& scale_prior, JointSolution* solution);
+                         const std::vector<int>& inliers, const CorrectionPrior& offset_prior,
+                         const CorrectionPrior& scale_prior, JointSolution* solution);
 
   EstimatorParams params_;
   std::mt19937 rng_;
