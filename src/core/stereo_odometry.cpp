@@ -481,8 +481,9 @@ FrameResult StereoOdometry::process(const cv::Mat& left, const cv::Mat& right, d
   result.status = TrackingStatus::Ok;
   if (estimate.disparity_offset_information > 0.0)
   {
-    // The estimator returns the correction with the earlier frames as its prior: adopt it, and
-    // add this frame's information, bounded so that the estimate keeps following slow changes.
+    // The estimator returns the correction relative to the offset applied, with the earlier frames
+    // as its prior: adopt it, and add this frame's information, bounded so that the estimate keeps
+    // following slow changes.
     disparity_offset_ = correspondence_offset_ + estimate.disparity_offset_px;
     disparity_offset_information_ = std::min(disparity_offset_information_ + estimate.disparity_offset_information,
                                              params_.odometry.disparity_offset_max_information);

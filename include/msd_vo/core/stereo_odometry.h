@@ -47,10 +47,10 @@ struct OdometryParams
   /// memory (a frame of KITTI-like driving adds a few hundred).
   double disparity_offset_max_information = 3e3;
   /// The learnt offset is applied only while it differs from disparity_offset_px by more than this
-  /// [px], >= 0 (0: always; until then disparity_offset_px is). On
-  /// rendered pairs, which have none, the learnt value wanders with the scene by 0.02-0.03 px (1
-  /// sigma), and every such wander scales the translation; a real offset (0.18-0.22 px on the two
-  /// KITTI clips) passes it within the first frames (README, Sliding window).
+  /// [px], >= 0 (0: always); until then disparity_offset_px is. On rendered pairs, which have none,
+  /// the learnt value wanders with the scene by 0.02-0.03 px (1 sigma), and every such wander
+  /// scales the translation; a real offset (0.18-0.22 px on the two KITTI clips) passes it within
+  /// the first frames (README, Sliding window).
   double disparity_offset_min_px = 0.06;
   /// Right-image scale correction to start from (estimator/estimate_right_scale): every right-image
   /// u is moved by minus this times (u - cx) / cx [px] (0: trust the calibration).
