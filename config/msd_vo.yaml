@@ -158,6 +158,10 @@ window:
   min_track_keyframes: 2
   # a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]
   outlier_threshold_px: 0.0
+  # an untracked inlier continues a window track whose point projects this close in its reference keyframe (0 = off) [px]
+  rejoin_tracks_px: 1.0
+  # ... if the track's patch finds the reference observation within this of the frame pair's refinement [px]
+  rejoin_max_shift_px: 0.25
   # robust loss of the window's reprojection error: huber, cauchy or none
   loss: cauchy
   # scale of the robust loss [px]

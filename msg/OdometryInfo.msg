@@ -38,6 +38,8 @@ int32 window_rejected_tracks  # tracks that left the window after it: their repr
 float64 track_age_mean     # mean track age of the inliers: frames a feature was matched through, this one
                            # included (2: seen in the reference frame and now)
 float64 track_age_median   # median track age of the inliers
+int32 rejoined_tracks      # inliers that continued a track the reference keyframe had lost
+                           # (window/rejoin_tracks_px)
 
 # Counts per pipeline step
 int32 corners_left       # FAST corners kept in the left image

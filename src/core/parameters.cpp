@@ -124,6 +124,10 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "a track enters the refinement when this many of the window's keyframes have seen it");
   v.visit("window/outlier_threshold_px", w.outlier_threshold_px,
           "a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]");
+  v.visit("window/rejoin_tracks_px", w.rejoin_tracks_px,
+          "an untracked inlier continues a window track whose point projects this close in its reference keyframe (0 = off) [px]");
+  v.visit("window/rejoin_max_shift_px", w.rejoin_max_shift_px,
+          "... if the track's patch finds the reference observation within this of the frame pair's refinement [px]");
   v.visit("window/loss", w.loss, "robust loss of the window's reprojection error: huber, cauchy or none");
   v.visit("window/loss_scale_px", w.loss_scale_px, "scale of the robust loss [px]");
   v.visit("window/max_iterations", w.max_iterations, "solver iterations per window refinement");

@@ -3,6 +3,7 @@
 #include "msd_vo/core/stereo_reprojection_cost.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 
 namespace msd_vo
@@ -202,6 +203,74 @@ bool SlidingWindow::refinedPoint(int track, Eigen::Vector3d* point, int* observa
   *point = found->second.point;
   *observations = found->second.observations;
   return true;
+}
+
+std::vector<int> SlidingWindow::rejoinTracks(const StereoCamera& camera,
+                                            const std::vector<TrackObservation>& observations) const
+{
+  std::vector<int> rejoined(observations.size(), -1);
+  if (!(params_.rejoin_tracks_px > 0.0) || keyframes_.empty() || observations.empty())
+    return rejoined;
+  const Keyframe& newest = keyframes_.back();
+  std::vector<int> seen;
+  seen.reserve(newest.observations.size());
+  for (const TrackObservation& o : newest.observations)
+    seen.push_back(o.track);
+  std::sort(seen.begin(), seen.end());
+  // The candidates in the order of their ids, so that the result does not depend on the hash map's.
+  struct Projection
+  {
+    int track;
+    Eigen::Vector2d left;
+    Eigen::Vector2d right;
+  };
+  std::vector<Projection> projections;
+  const Eigen::Isometry3d cam_from_world = newest.pose.inverse();
+  for (const auto& entry : tracks_)
+  {
+    if (!entry.second.has_point || std::binary_search(seen.begin(), seen.end(), entry.first))
+      continue;
+    const Eigen::Vector3d p = cam_from_world * entry.second.point;
+    if (!(p.z() > StereoReprojectionCost::kMinDepth))
+      continue;
+    projections.push_back(Projection{ entry.first, camera.projectLeft(p), camera.projectRight(p) });
+  }
+  std::sort(projections.begin(), projections.end(),
+            [](const Projection& a, const Projection& b) { return a.track < b.track; });
+  // Every pair within the tolerance, nearest first (ties by observation, then track).
+  struct Pair
+  {
+    double distance2;
+    int observation;
+    int projection;
+  };
+  std::vector<Pair> pairs;
+  const double tolerance = params_.rejoin_tracks_px;
+  for (int i = 0; i < static_cast<int>(observations.size()); ++i)
+  {
+    const TrackObservation& o = observations[i];
+    for (int j = 0; j < static_cast<int>(projections.size()); ++j)
+    {
+      const Eigen::Vector2d dl = projections[j].left - o.left;
+      const double dr = projections[j].right.x() - o.right.x();
+      if (std::abs(dl.x()) <= tolerance && std::abs(dl.y()) <= tolerance && std::abs(dr) <= tolerance)
+        pairs.push_back(Pair{ dl.squaredNorm() + dr * dr, i, j });
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return a.distance2 != b.distance2 ? a.distance2 < b.distance2 :
+                                        a.observation != b.observation ? a.observation < b.observation :
+                                                                         a.projection < b.projection;
+  });
+  std::vector<char> taken(projections.size(), 0);
+  for (const Pair& pair : pairs)
+  {
+    if (rejoined[pair.observation] >= 0 || taken[pair.projection])
+      continue;
+    rejoined[pair.observation] = projections[pair.projection].track;
+    taken[pair.projection] = 1;
+  }
+  return rejoined;
 }
 
 void SlidingWindow::transform(const Eigen::Isometry3d& new_from_old)

@@ -662,7 +662,7 @@ void StereoOdometry::buildCorrespondences(const std::vector<QuadMatch>& quads)
     correspondences_.push_back(c);
     reference_pixels_.emplace_back(pl_ref.x, pl_ref.y);
     correspondence_keypoints_.emplace_back(quad.left_ref, quad.left_cur);
-    correspondence_right_.push_back(quad.right_cur);
+    correspondence_right_.emplace_back(quad.right_ref, quad.right_cur);
   }
 }
 
@@ -781,6 +781,75 @@ void StereoOdometry::makeReference(FrameResult& result)
     window_->restart(pose_);
 }
 
+bool StereoOdometry::refineAgainstTrackPatch(int track, const Frame& frame, int left_keypoint, int right_keypoint,
+                                             double right_ratio, SubpixelRefiner& refiner,
+                                             TrackObservation* observation) const
+{
+  const cv::Mat patch = window_->patch(track);
+  if (patch.empty())
+    return false;
+  const int radius = params_.refinement.patch_radius_px + 1;  // the refiner's bias fit needs one pixel more
+  // The patch's image and this one may differ in exposure (the frame's left image over the
+  // patch's, and its right image over its left, right_ratio).
+  const double gain = frame.exposure / window_->patchExposure(track);
+  cv::Point2f left;
+  cv::Point2f right;
+  if (!refiner.setAnchor(patch, cv::Point(radius, radius)) ||
+      !refiner.refine(frame.image[0], frame.features[0].keypoints[left_keypoint].pt, left,
+                      params_.refinement.costFor(gain)) ||
+      !refiner.refine(frame.image[1], frame.features[1].keypoints[right_keypoint].pt, right,
+                      params_.refinement.costFor(gain * right_ratio)))
+    return false;
+  observation->left = Eigen::Vector2d(left.x, left.y);
+  observation->right =
+      Eigen::Vector2d(scaleCorrected(right.x - correspondence_offset_, correspondence_scale_, camera_.cx), right.y);
+  return true;
+}
+
+std::vector<int> StereoOdometry::rejoinedTracks(const MotionEstimate& estimate, SubpixelRefiner& refiner)
+{
+  // Per correspondence: the candidate (rejoin_candidates_, its track set) it rejoins, -1 for none.
+  std::vector<int> rejoined(correspondences_.size(), -1);
+  if (!window_->enabled() || !(params_.window.rejoin_tracks_px > 0.0))
+    return rejoined;
+  rejoin_candidates_.clear();
+  rejoin_inliers_.clear();
+  for (int i : estimate.inliers)
+  {
+    if (reference_->track_id[correspondence_keypoints_[i].first] >= 0)
+      continue;
+    rejoin_candidates_.push_back(TrackObservation{ -1, correspondences_[i].ref_left, correspondences_[i].ref_right });
+    rejoin_inliers_.push_back(i);
+  }
+  const std::vector<int> tracks = window_->rejoinTracks(camera_, rejoin_candidates_);
+  const bool anchored = params_.window.anchor_tracks && params_.refinement.enabled;
+  for (std::size_t k = 0; k < tracks.size(); ++k)
+  {
+    if (tracks[k] < 0)
+      continue;
+    const int i = rejoin_inliers_[k];
+    TrackObservation& observation = rejoin_candidates_[k];
+    observation.track = tracks[k];
+    if (anchored)
+    {
+      // The track's own patch must find the reference corner where the frame pair's refinement
+      // found it: a different scene point that happens to lie near the projection does not.
+      const Eigen::Vector2d left = observation.left;
+      const Eigen::Vector2d right = observation.right;
+      const double max_shift = params_.window.rejoin_max_shift_px;
+      if (!refineAgainstTrackPatch(tracks[k], *reference_, correspondence_keypoints_[i].first,
+                                   correspondence_right_[i].first, brightness_ratio_[1] / brightness_ratio_[0],
+                                   refiner, &observation) ||
+          (observation.left - left).cwiseAbs().maxCoeff() > max_shift ||
+          std::abs(observation.right.x() - right.x()) > max_shift ||
+          std::abs(observation.right.y() - right.y()) > max_shift)
+        continue;
+    }
+    rejoined[i] = static_cast<int>(k);
+  }
+  return rejoined;
+}
+
 void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyframe, Eigen::Isometry3d* pose,
                                     FrameResult& result)
 {
@@ -792,6 +861,7 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
   SubpixelRefiner refiner(params_.refinement);
   track_ages_.clear();
   window_observations_.clear();
+  const std::vector<int> rejoined = rejoinedTracks(estimate, refiner);
   for (int i : estimate.inliers)
   {
     const StereoCorrespondence& c = correspondences_[i];
@@ -799,6 +869,19 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
     const int cur_keypoint = correspondence_keypoints_[i].second;
     const cv::Point anchor = current_->features[0].keypoints[cur_keypoint].pt;
     int& id = reference_->track_id[ref_keypoint];
+    if (id < 0 && rejoined[i] >= 0)
+    {
+      // The reference keyframe observes a window track again (window/rejoin_tracks_px): the track
+      // goes on, with its patch; its age counts the keyframes that saw it.
+      const TrackObservation& observation = rejoin_candidates_[rejoined[i]];
+      id = observation.track;
+      Eigen::Vector3d point;
+      int keyframes = 0;
+      window_->refinedPoint(id, &point, &keyframes);
+      reference_->track_age[ref_keypoint] = keyframes + 1;
+      window_->observeNewest(observation);
+      ++result.rejoined_tracks;
+    }
     const bool born = id < 0;
     if (born)
     {
@@ -819,21 +902,9 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
     if (!windowed || !keyframe)
       continue;
     TrackObservation observation{ id, c.left, c.right };
-    const cv::Mat patch = born || !anchored ? cv::Mat() : window_->patch(id);
-    cv::Point2f left;
-    cv::Point2f right;
-    // The patch's image and this one may differ in exposure (the current left image's over the
-    // patch's, and the right image's over the left).
-    const double gain = patch.empty() ? 1.0 : current_->exposure / window_->patchExposure(id);
-    if (!patch.empty() && refiner.setAnchor(patch, cv::Point(radius, radius)) &&
-        refiner.refine(current_->image[0], anchor, left, params_.refinement.costFor(gain)) &&
-        refiner.refine(current_->image[1], current_->features[1].keypoints[correspondence_right_[i]].pt, right,
-                       params_.refinement.costFor(gain * brightness_ratio_[2])))
-    {
-      observation.left = Eigen::Vector2d(left.x, left.y);
-      observation.right = Eigen::Vector2d(
-          scaleCorrected(right.x - correspondence_offset_, correspondence_scale_, camera_.cx), right.y);
-    }
+    if (!born && anchored)
+      refineAgainstTrackPatch(id, *current_, cur_keypoint, correspondence_right_[i].second, brightness_ratio_[2],
+                              refiner, &observation);
     window_observations_.push_back(observation);
   }
   if (!track_ages_.empty())

@@ -361,6 +361,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.window_rejected_tracks = result.window_rejected_tracks;
   info.track_age_mean = result.track_age_mean;
   info.track_age_median = result.track_age_median;
+  info.rejoined_tracks = result.rejoined_tracks;
   info.corners_left = result.counts.corners_left;
   info.corners_right = result.counts.corners_right;
   info.stereo_matches = result.counts.stereo_matches;

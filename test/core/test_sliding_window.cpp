@@ -442,6 +442,51 @@ TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
   }
 }
 
+TEST(SlidingWindow, ALostTrackIsRejoinedWhereItsPointProjectsNearestFirst)
+{
+  // KnownWindow's 150 points: tracks 0..99 seen by all five keyframes, 100..149 lost by the newest.
+  const KnownWindow scene(150, 0.0);
+  auto observations = [&](int f) {
+    std::vector<TrackObservation> out;
+    for (int i = 0; i < 150; ++i)
+    {
+      if (i >= 100 && f == 4)
+        continue;
+      const Eigen::Vector3d p = scene.truth.poses[f].inverse() * scene.truth.points[i];
+      out.push_back(TrackObservation{ i, scene.camera.projectLeft(p), scene.camera.projectRight(p) });
+    }
+    return out;
+  };
+  // Observations of the newest keyframe near where track @p i projects.
+  auto near = [&](int i, double du_left, double dv, double du_right) {
+    const Eigen::Vector3d p = scene.truth.poses[4].inverse() * scene.truth.points[i];
+    return TrackObservation{ -1, scene.camera.projectLeft(p) + Eigen::Vector2d(du_left, dv),
+                             scene.camera.projectRight(p) + Eigen::Vector2d(du_right, dv) };
+  };
+  const std::vector<TrackObservation> candidates = {
+    near(100, 0.3, -0.2, 0.3),  // lost, within 1 px: rejoined
+    near(101, 1.5, 0.0, 1.5),   // lost, 1.5 px off: not
+    near(102, 0.0, 0.0, 1.5),   // lost, the right image 1.5 px off: not
+    near(0, 0.0, 0.0, 0.0),     // seen by the newest keyframe: never
+    near(103, 0.6, 0.0, 0.0),   // two near track 103: the nearer one takes it
+    near(103, 0.2, 0.0, 0.0),
+  };
+  WindowParams params = windowParams();
+  params.rejoin_tracks_px = 1.0;
+  SlidingWindow window(params);
+  feedKnownWindow(scene, observations, &window);
+  // No track has a refined point before the first refinement.
+  EXPECT_EQ(window.rejoinTracks(scene.camera, candidates), std::vector<int>(candidates.size(), -1));
+  ASSERT_EQ(window.refine(scene.camera).status, WindowStatus::Refined);
+  EXPECT_EQ(window.rejoinTracks(scene.camera, candidates), (std::vector<int>{ 100, -1, -1, -1, -1, 103 }));
+  // 0 turns it off.
+  params.rejoin_tracks_px = 0.0;
+  SlidingWindow off(params);
+  feedKnownWindow(scene, observations, &off);
+  ASSERT_EQ(off.refine(scene.camera).status, WindowStatus::Refined);
+  EXPECT_EQ(off.rejoinTracks(scene.camera, candidates), std::vector<int>(candidates.size(), -1));
+}
+
 TEST(SlidingWindow, OnlyTracksSeenByEnoughKeyframesEnterTheRefinement)
 {
   // KnownWindow's 150 points: tracks 0..99 seen by all five keyframes, 100..149 by the last two.
@@ -524,23 +569,43 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   EXPECT_GE(refined, keyframes - 2);
   EXPECT_EQ(windowed.back().window_keyframes, window.window_size);
   EXPECT_GT(windowed.back().window_points, 20);
-  // Tracks: the inliers have been matched through several frames (2 = only the last pair); the
-  // bookkeeping is the same with and without the window, and longer with window/prefer_tracked
-  // (bucketing keeps the tracked matches first).
+  // Tracks: the inliers have been matched through several frames (2 = only the last pair). Without
+  // rejoining (window/rejoin_tracks_px 0) the bookkeeping is the same with and without the window;
+  // rejoining lost tracks makes them longer, the more so without the appearance check
+  // (rejoin_max_shift_px); window/prefer_tracked (bucketing keeps the tracked matches first) too.
   auto meanAge = [](const std::vector<FrameResult>& results) {
     double sum = 0.0;
     for (std::size_t i = 1; i < results.size(); ++i)
       sum += results[i].track_age_mean;
     return sum / (results.size() - 1);
   };
+  WindowParams not_rejoining = window;
+  not_rejoining.rejoin_tracks_px = 0.0;
+  WindowParams unchecked = window;
+  unchecked.rejoin_max_shift_px = 100.0;
   WindowParams preferring = window;
   preferring.prefer_tracked = true;
   const double mean_age = age_sum / (windowed.size() - 1);
+  const std::vector<FrameResult> without_rejoining = runWith(not_rejoining);
+  const double mean_age_not_rejoining = meanAge(without_rejoining);
+  const double mean_age_unchecked = meanAge(runWith(unchecked));
   const double mean_age_preferring = meanAge(runWith(preferring));
-  std::cout << "mean track age of the inliers: frame-to-frame " << meanAge(frame_to_frame) << ", window " << mean_age
-            << ", window with prefer_tracked " << mean_age_preferring << " frames\n";
-  EXPECT_GT(mean_age, 2.5);
-  EXPECT_EQ(mean_age, meanAge(frame_to_frame));
+  std::cout << "mean track age of the inliers: frame-to-frame " << meanAge(frame_to_frame) << ", window "
+            << mean_age << ", not rejoining " << mean_age_not_rejoining << ", rejoining without the appearance check "
+            << mean_age_unchecked << ", with prefer_tracked " << mean_age_preferring << " frames\n";
+  EXPECT_GT(mean_age_not_rejoining, 2.5);
+  EXPECT_EQ(mean_age_not_rejoining, meanAge(frame_to_frame));
+  EXPECT_GT(mean_age, mean_age_not_rejoining + 0.1);
+  int rejoined = 0;
+  for (std::size_t i = 1; i < windowed.size(); ++i)
+  {
+    rejoined += windowed[i].rejoined_tracks;
+    EXPECT_EQ(frame_to_frame[i].rejoined_tracks, 0);
+    EXPECT_EQ(without_rejoining[i].rejoined_tracks, 0);
+  }
+  std::cout << "rejoined tracks: " << rejoined << " over " << windowed.size() - 1 << " frames\n";
+  EXPECT_GT(rejoined, 0);
+  EXPECT_GT(mean_age_unchecked, mean_age + 0.1);
   EXPECT_GT(mean_age_preferring, mean_age + 0.5);
   // Accurate at the drive's end. Measured since the refiner's descent was mended (2026-12-24):
   // window 0.146 m, frame-to-frame 0.046 m over the 36 m; before it 0.131 and 0.307 m. On these 40

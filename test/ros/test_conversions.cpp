@@ -513,6 +513,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesTheExposureChangeAndThe
   result.window_rejected_tracks = 4;
   result.track_age_mean = 3.25;
   result.track_age_median = 3.0;
+  result.rejoined_tracks = 17;
   result.exposure_change = 1.3;
   result.point_share = 0.9992;
   const msd_vo::OdometryInfo info = msd_vo::makeInfoMsg(result, header, 0.0, 0.0);
@@ -524,6 +525,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesTheExposureChangeAndThe
   EXPECT_EQ(info.window_rejected_tracks, 4);
   EXPECT_DOUBLE_EQ(info.track_age_mean, 3.25);
   EXPECT_DOUBLE_EQ(info.track_age_median, 3.0);
+  EXPECT_EQ(info.rejoined_tracks, 17);
   EXPECT_DOUBLE_EQ(info.exposure_change, 1.3);
   EXPECT_DOUBLE_EQ(info.point_share, 0.9992);
   EXPECT_EQ(msd_vo::makeInfoMsg(msd_vo::FrameResult(), header, 0.0, 0.0).window_status, "off");

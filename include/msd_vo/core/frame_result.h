@@ -129,9 +129,12 @@ struct FrameResult
   int window_iterations = 0;  ///< solver iterations [count]
   int window_rejected_tracks = 0;  ///< tracks that left the window after it (window/outlier_threshold_px) [count]
   /// Track age of the inliers: the number of frames a feature has been matched through, counted
-  /// over the chain of reference frames, this frame included (2: seen in the reference and now).
+  /// over the chain of reference frames, this frame included (2: seen in the reference and now); a
+  /// rejoined track goes on from the number of window keyframes that saw it, plus one.
   double track_age_mean = 0.0;
   double track_age_median = 0.0;
+  /// Inliers that continued a track the reference keyframe had lost (window/rejoin_tracks_px) [count].
+  int rejoined_tracks = 0;
 
   /// 3-D positions of the inlier matches in the current camera frame [m] (for point clouds).
   std::vector<Eigen::Vector3d> inlier_points;

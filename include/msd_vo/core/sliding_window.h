@@ -82,6 +82,16 @@ public:
    */
   bool refinedPoint(int track, Eigen::Vector3d* point, int* observations) const;
 
+  /**
+   * @brief The window tracks that the newest keyframe's @p observations continue (their track
+   *        fields are ignored): a track continued has a refined point, was not observed by the newest
+   *        keyframe, and its point projects into the newest keyframe within
+   *        WindowParams::rejoin_tracks_px of the observation in the left and the right image. The
+   *        nearest pairs are taken first, each track and each observation once.
+   * @return per observation the track id, -1 where none (all -1 when rejoin_tracks_px is 0)
+   */
+  std::vector<int> rejoinTracks(const StereoCamera& camera, const std::vector<TrackObservation>& observations) const;
+
   /// @brief Moves every pose and point: world_new = @p new_from_old * world_old (setPose()).
   void transform(const Eigen::Isometry3d& new_from_old);
 

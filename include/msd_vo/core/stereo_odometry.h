@@ -214,6 +214,15 @@ private:
   /// frame-to-frame estimate) and the covariances of @p result take the window's values when it
   /// solved, and stay otherwise.
   void trackAndRefine(const MotionEstimate& estimate, bool keyframe, Eigen::Isometry3d* pose, FrameResult& result);
+  /// Per correspondence, the index into rejoin_candidates_ of the window track that its reference
+  /// observation continues (window/rejoin_tracks_px, rejoin_max_shift_px), -1 for none.
+  std::vector<int> rejoinedTracks(const MotionEstimate& estimate, SubpixelRefiner& refiner);
+  /// Refines a track's observation in @p frame (near the left and right keypoints given) against
+  /// the track's patch, the frame's right image @p right_ratio times as bright as its left; the right
+  /// u corrected as the correspondences are. False (nothing written) without a patch or when a
+  /// refinement fails.
+  bool refineAgainstTrackPatch(int track, const Frame& frame, int left_keypoint, int right_keypoint, double right_ratio,
+                               SubpixelRefiner& refiner, TrackObservation* observation) const;
 
   StereoCamera camera_;
   StereoOdometryParams params_;
@@ -253,7 +262,7 @@ private:
   std::vector<StereoCorrespondence> correspondences_;
   std::vector<Eigen::Vector2f> reference_pixels_;
   std::vector<std::pair<int, int>> correspondence_keypoints_;  // (left_ref, left_cur) keypoint of each correspondence
-  std::vector<int> correspondence_right_;                      // right_cur keypoint of each correspondence
+  std::vector<std::pair<int, int>> correspondence_right_;      // (right_ref, right_cur) keypoint of each one
   double correspondence_offset_ = 0.0;                         // disparity offset removed from their right u [px]
   double correspondence_scale_ = 0.0;                          // right-image scale correction applied to them [px]
   // Brightness of the reference left, reference right and current right image over the current
@@ -261,6 +270,8 @@ private:
   double brightness_ratio_[3] = { 1.0, 1.0, 1.0 };
   std::vector<double> brightness_samples_[3];
   std::vector<TrackObservation> window_observations_;
+  std::vector<TrackObservation> rejoin_candidates_;  // reference observations of untracked inliers
+  std::vector<int> rejoin_inliers_;                   // their correspondence indices
   std::vector<int> track_ages_;
 };
 

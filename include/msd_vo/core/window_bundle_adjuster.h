@@ -36,6 +36,14 @@ struct WindowParams
   /// 4 residuals) exceeds this leaves the window for good, every observation of it, and later ones
   /// are ignored: a moving object or a match that jumped to another point [px]; 0 keeps every track.
   double outlier_threshold_px = 0.0;
+  /// An inlier whose reference keypoint has no track yet continues a window track that the
+  /// reference keyframe did not see, when that track's refined point projects into the reference
+  /// keyframe within this of the inlier's reference observation, in the left and the right image
+  /// [px]; the nearest pairs first, each track once. 0 starts a new track for every such inlier.
+  double rejoin_tracks_px = 1.0;
+  /// ... and (with anchor_tracks) when the track's patch, refined in the reference images, lands
+  /// within this of where the frame pair's own refinement put the reference observation [px].
+  double rejoin_max_shift_px = 0.25;
   std::string loss = "cauchy";     ///< robust loss of the reprojection error: huber, cauchy or none
   double loss_scale_px = 1.0;     ///< scale of the robust loss [px]
   int max_iterations = 10;        ///< Levenberg-Marquardt iterations per refinement [count]
