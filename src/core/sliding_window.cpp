@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <tuple>
 
 namespace msd_vo
 {
@@ -237,7 +238,9 @@ std::vector<int> SlidingWindow::rejoinTracks(const StereoCamera& camera,
   }
   std::sort(projections.begin(), projections.end(),
             [](const Projection& a, const Projection& b) { return a.track < b.track; });
-  // Every pair within the tolerance, nearest first (ties by observation, then track).
+  // Every pair within the tolerance, nearest first (ties by observation, then track). A plain
+  // double loop: a few hundred tracks against a few dozen observations a frame, where building a
+  // kd-tree would cost more than it saves; the greedy assignment on top is no library's.
   struct Pair
   {
     double distance2;
@@ -258,9 +261,7 @@ std::vector<int> SlidingWindow::rejoinTracks(const StereoCamera& camera,
     }
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-    return a.distance2 != b.distance2 ? a.distance2 < b.distance2 :
-                                        a.observation != b.observation ? a.observation < b.observation :
-                                                                         a.projection < b.projection;
+    return std::tie(a.distance2, a.observation, a.projection) < std::tie(b.distance2, b.observation, b.projection);
   });
   std::vector<char> taken(projections.size(), 0);
   for (const Pair& pair : pairs)
