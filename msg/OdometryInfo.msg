@@ -35,6 +35,8 @@ int32 window_points        # points in the solved window
 int32 window_iterations    # solver iterations
 int32 window_rejected_tracks  # tracks that left the window after it: their reprojection error exceeded
                               # window/outlier_threshold_px
+int32 window_rejected_observations  # observations that left the window after it: their reprojection
+                                    # error exceeded window/outlier_median_factor times the median
 float64 track_age_mean     # mean track age of the inliers: frames a feature was matched through, this one
                            # included (2: seen in the reference frame and now)
 float64 track_age_median   # median track age of the inliers

@@ -64,7 +64,7 @@ void writeStatsHeader(std::ostream& csv)
   csv << "frame,stamp,status,reference_changed,corners_left,corners_right,stereo_matches,temporal_matches,"
          "circular_matches,bucketed_matches,inliers,detect_ms,describe_ms,match_ms,estimate_ms,total_ms,"
          "read_ms,disparity_offset_px,right_scale_px,window_ms,window_status,window_keyframes,window_points,window_iterations,"
-         "window_rejected_tracks,track_age_mean,track_age_median,rejoined_tracks,prediction,prediction_reason,gyro_bias_x,"
+         "window_rejected_tracks,window_rejected_observations,track_age_mean,track_age_median,rejoined_tracks,prediction,prediction_reason,gyro_bias_x,"
          "gyro_bias_y,gyro_bias_z,exposure_change,point_share,reason,window_reason\n";
 }
 
@@ -102,7 +102,7 @@ void writeStatsRow(std::ostream& csv, std::size_t frame, const msd_vo::FrameResu
       << ',' << std::fixed << std::setprecision(3) << t.detect_ms << ',' << t.describe_ms << ',' << t.match_ms
       << ',' << t.estimate_ms << ',' << t.total_ms << ',' << read_ms << ',' << r.disparity_offset_px << ','
       << r.right_scale_px << ',' << t.window_ms << std::defaultfloat << ',' << toString(r.window_status) << ',' << r.window_keyframes << ','
-      << r.window_points << ',' << r.window_iterations << ',' << r.window_rejected_tracks << ','
+      << r.window_points << ',' << r.window_iterations << ',' << r.window_rejected_tracks << ',' << r.window_rejected_observations << ','
       << std::setprecision(4) << r.track_age_mean << ','
       << r.track_age_median << ',' << r.rejoined_tracks << ',' << toString(r.prediction) << ',' << csvField(r.prediction_reason) << ','
       << std::setprecision(6) << r.gyro_bias.x() << ',' << r.gyro_bias.y() << ',' << r.gyro_bias.z() << ','

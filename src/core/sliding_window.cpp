@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <tuple>
 
 namespace msd_vo
@@ -127,9 +128,56 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
     track.point = solution.points[i];
     track.has_point = true;
   }
+  if (params_.outlier_median_factor > 0.0)
+    solution.rejected_observations = rejectOutlierObservations(camera, solution);
   if (params_.outlier_threshold_px > 0.0)
     solution.rejected_tracks = rejectOutlierTracks(camera, solution);
   return solution;
+}
+
+int SlidingWindow::rejectOutlierObservations(const StereoCamera& camera, const WindowSolution& solution)
+{
+  // The solver's residual at the refined poses, as in rejectOutlierTracks(); an observation it
+  // cannot project is an outlier.
+  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world;
+  cam_from_world.reserve(solution.poses.size());
+  for (const Eigen::Isometry3d& pose : solution.poses)
+    cam_from_world.push_back(pose.inverse());
+  constexpr double kMinBoundPx = 0.5;  // WindowParams::outlier_median_factor
+  std::vector<double> errors(problem_.observations.size(), std::numeric_limits<double>::infinity());
+  Eigen::Vector4d residual;
+  Eigen::Matrix<double, 4, 3> jacobian;
+  for (std::size_t i = 0; i < errors.size(); ++i)
+  {
+    const WindowObservation& o = problem_.observations[i];
+    const Eigen::Vector3d p = cam_from_world[o.keyframe] * solution.points[o.point];
+    if (camera.stereoResidual(p, o.left, o.right, StereoReprojectionCost::kMinDepth, &residual, &jacobian))
+      errors[i] = residual.norm();
+  }
+  if (errors.empty())
+    return 0;
+  std::vector<double> sorted = errors;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double bound = std::max(params_.outlier_median_factor * sorted[sorted.size() / 2], kMinBoundPx);
+  int rejected = 0;
+  for (std::size_t i = 0; i < errors.size(); ++i)
+  {
+    if (errors[i] <= bound)
+      continue;
+    const WindowObservation& o = problem_.observations[i];
+    const int id = problem_tracks_[o.point];
+    std::vector<TrackObservation>& observations = keyframes_[o.keyframe].observations;
+    const auto found = std::find_if(observations.begin(), observations.end(),
+                                    [id](const TrackObservation& t) { return t.track == id; });
+    if (found == observations.end())
+      continue;
+    observations.erase(found);
+    const auto track = tracks_.find(id);
+    if (track != tracks_.end() && --track->second.observations <= 0)
+      tracks_.erase(track);
+    ++rejected;
+  }
+  return rejected;
 }
 
 int SlidingWindow::rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution)

@@ -927,6 +927,7 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
     result.window_points = static_cast<int>(solution.points.size());
     result.window_iterations = solution.iterations;
     result.window_rejected_tracks = solution.rejected_tracks;
+    result.window_rejected_observations = solution.rejected_observations;
     if (solution.status == WindowStatus::Refined)
     {
       *pose = orthonormalized(solution.poses.back());

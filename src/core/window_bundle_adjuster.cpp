@@ -50,6 +50,7 @@ std::string WindowParams::validate() const
       .rule(loss == "huber" || loss == "cauchy" || loss == "none", "window/loss", loss,
             "must be huber, cauchy or none")
       .inRange("window/outlier_threshold_px", outlier_threshold_px, 0.0, 1000.0)
+      .inRange("window/outlier_median_factor", outlier_median_factor, 0.0, 1000.0)
       .inRange("window/rejoin_tracks_px", rejoin_tracks_px, 0.0, 100.0)
       .inRange("window/rejoin_max_shift_px", rejoin_max_shift_px, 0.0, 100.0)
       .inRangeAbove("window/loss_scale_px", loss_scale_px, 0.0, 1000.0)

@@ -359,6 +359,7 @@ OdometryInfo makeInfoMsg(const FrameResult& result, const std_msgs::Header& head
   info.window_points = result.window_points;
   info.window_iterations = result.window_iterations;
   info.window_rejected_tracks = result.window_rejected_tracks;
+  info.window_rejected_observations = result.window_rejected_observations;
   info.track_age_mean = result.track_age_mean;
   info.track_age_median = result.track_age_median;
   info.rejoined_tracks = result.rejoined_tracks;

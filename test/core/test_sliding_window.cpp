@@ -397,6 +397,7 @@ TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
   // that moves 0.4 m sideways from one keyframe to the next (a car crossing at 4 m/s, 10 Hz).
   const KnownWindow scene(150, 0.0);
   WindowParams params = windowParams();
+  params.outlier_median_factor = 0.0;  // the rule for single observations, tested below, stays out
   params.outlier_threshold_px = 2.0;
   const int moving = 150;
   auto observations = [&](int f) {
@@ -440,6 +441,57 @@ TEST(SlidingWindow, ATrackThatDoesNotFitTheRefinedWindowLeavesIt)
     window.addKeyframe(scene.truth.poses[4], { TrackObservation{ moving, { 600, 180 }, { 560, 180 } } });
     EXPECT_EQ(window.tracks(), 1);
   }
+}
+
+TEST(SlidingWindow, AnObservationThatDoesNotFitTheRefinedWindowLeavesItByTheMedianError)
+{
+  // KnownWindow's five keyframes and 150 tracks with noisy observations; track 7's observation in
+  // keyframe 2 jumped by @p jump_px sideways in both images (a match to a neighbouring corner).
+  auto refined = [](double noise_px, double jump_px, double factor, int* seen) {
+    const KnownWindow scene(150, noise_px);
+    auto observations = [&](int f) {
+      std::vector<TrackObservation> out;
+      for (const WindowObservation& o : scene.truth.observations)
+      {
+        if (o.keyframe != f)
+          continue;
+        out.push_back(TrackObservation{ o.point, o.left, o.right });
+        if (o.point == 7 && f == 2)
+        {
+          out.back().left.x() += jump_px;
+          out.back().right.x() += jump_px;
+        }
+      }
+      return out;
+    };
+    WindowParams params = windowParams();
+    params.outlier_median_factor = factor;
+    SlidingWindow window(params);
+    feedKnownWindow(scene, observations, &window);
+    const WindowSolution solution = window.refine(scene.camera);
+    EXPECT_EQ(solution.status, WindowStatus::Refined) << solution.reason;
+    Eigen::Vector3d point;
+    EXPECT_TRUE(window.refinedPoint(7, &point, seen)) << "the track stays";
+    int others = 0;
+    EXPECT_TRUE(window.refinedPoint(8, &point, &others));
+    EXPECT_EQ(others, 5);
+    EXPECT_EQ(window.tracks(), 150);
+    return solution.rejected_observations;
+  };
+  int seen = 0;
+  // 0.2 px of noise: a median error of about 0.35 px, so a bound of about 2.8 px at factor 8.
+  EXPECT_EQ(refined(0.2, 6.0, 8.0, &seen), 1);
+  EXPECT_EQ(seen, 4) << "only the jumped observation leaves";
+  EXPECT_EQ(refined(0.2, 1.5, 8.0, &seen), 0) << "within the noise's bound";
+  EXPECT_EQ(seen, 5);
+  EXPECT_EQ(refined(0.2, 6.0, 0.0, &seen), 0) << "factor 0 keeps every observation";
+  EXPECT_EQ(seen, 5);
+  // With a tenth of the noise the same 1.5 px jump is beyond the bound (0.5 px at least).
+  EXPECT_EQ(refined(0.02, 1.5, 8.0, &seen), 1);
+  EXPECT_EQ(seen, 4);
+  // Exact observations: the 0.5 px floor keeps them all.
+  EXPECT_EQ(refined(0.0, 0.0, 8.0, &seen), 0);
+  EXPECT_EQ(seen, 5);
 }
 
 TEST(SlidingWindow, ALostTrackIsRejoinedWhereItsPointProjectsNearestFirst)
@@ -605,6 +657,18 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   }
   std::cout << "rejoined tracks: " << rejoined << " over " << windowed.size() - 1 << " frames\n";
   EXPECT_GT(rejoined, 0);
+  // window/outlier_median_factor: off by default; at 8 the window drops observations and says so.
+  WindowParams dropping = window;
+  dropping.outlier_median_factor = 8.0;
+  const std::vector<FrameResult> with_dropping = runWith(dropping);
+  int dropped = 0;
+  for (std::size_t i = 1; i < windowed.size(); ++i)
+  {
+    EXPECT_EQ(windowed[i].window_rejected_observations, 0);
+    dropped += with_dropping[i].window_rejected_observations;
+  }
+  std::cout << "observations dropped at outlier_median_factor 8: " << dropped << "\n";
+  EXPECT_GT(dropped, 0);
   EXPECT_GT(mean_age_unchecked, mean_age + 0.1);
   EXPECT_GT(mean_age_preferring, mean_age + 0.5);
   // Accurate at the drive's end. Measured since the refiner's descent was mended (2026-12-24):

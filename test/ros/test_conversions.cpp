@@ -511,6 +511,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesTheExposureChangeAndThe
   result.window_points = 412;
   result.window_iterations = 6;
   result.window_rejected_tracks = 4;
+  result.window_rejected_observations = 9;
   result.track_age_mean = 3.25;
   result.track_age_median = 3.0;
   result.rejoined_tracks = 17;
@@ -523,6 +524,7 @@ TEST(Conversions, InfoMessageCarriesTheWindowTheTrackAgesTheExposureChangeAndThe
   EXPECT_EQ(info.window_points, 412);
   EXPECT_EQ(info.window_iterations, 6);
   EXPECT_EQ(info.window_rejected_tracks, 4);
+  EXPECT_EQ(info.window_rejected_observations, 9);
   EXPECT_DOUBLE_EQ(info.track_age_mean, 3.25);
   EXPECT_DOUBLE_EQ(info.track_age_median, 3.0);
   EXPECT_EQ(info.rejoined_tracks, 17);

@@ -128,6 +128,8 @@ struct FrameResult
   int window_points = 0;      ///< points in the solved window [count]
   int window_iterations = 0;  ///< solver iterations [count]
   int window_rejected_tracks = 0;  ///< tracks that left the window after it (window/outlier_threshold_px) [count]
+  /// observations that left the window after it (window/outlier_median_factor) [count]
+  int window_rejected_observations = 0;
   /// Track age of the inliers: the number of frames a feature has been matched through, counted
   /// over the chain of reference frames, this frame included (2: seen in the reference and now); a
   /// rejoined track goes on from the number of window keyframes that saw it, plus one.

@@ -57,8 +57,9 @@ public:
 
   /**
    * @brief Solves the window; when it is Refined, the keyframe poses and track points take the
-   *        refined values and the tracks that do not fit them leave the window
-   *        (WindowParams::outlier_threshold_px), otherwise nothing changes.
+   *        refined values, the observations that do not fit them leave the window
+   *        (WindowParams::outlier_median_factor) and then the tracks that do not
+   *        (WindowParams::outlier_threshold_px); otherwise nothing changes.
    */
   WindowSolution refine(const StereoCamera& camera);
 
@@ -122,6 +123,9 @@ private:
   void dropOldest();
   /// Removes every track with an observation beyond outlier_threshold_px of @p solution; returns how many.
   int rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution);
+  /// Removes every observation beyond outlier_median_factor times the median reprojection error of
+  /// @p solution (a track left without one goes too); returns how many.
+  int rejectOutlierObservations(const StereoCamera& camera, const WindowSolution& solution);
   /// False for a track that was rejected (its observation is dropped); keeps the rejection alive.
   bool accepted(int track);
 

@@ -36,6 +36,14 @@ struct WindowParams
   /// 4 residuals) exceeds this leaves the window for good, every observation of it, and later ones
   /// are ignored: a moving object or a match that jumped to another point [px]; 0 keeps every track.
   double outlier_threshold_px = 0.0;
+  /// After a refinement, an observation whose stereo reprojection error exceeds this many times
+  /// the median over the window's observations (and 0.5 px at least, so that exact observations
+  /// stay) leaves the window; the track keeps its other observations and later ones [-]. Relative
+  /// to the median, the bound follows the images' noise (a median of 0.13 px on the rendered
+  /// drives, 0.28 px on the KITTI clips). 0 (the default) keeps every observation; 8 was the best
+  /// on the rendered drives, but drops an informative observation of a near point on a sparse drive
+  /// (README, Sliding window, "Dropping observations that do not fit").
+  double outlier_median_factor = 0.0;
   /// An inlier whose reference keypoint has no track yet continues a window track that the
   /// reference keyframe did not see, when that track's refined point projects into the reference
   /// keyframe within this of the inlier's reference observation, in the left and the right image
@@ -110,6 +118,7 @@ struct WindowSolution
   bool has_covariance = false;
   int iterations = 0;           ///< solver steps computed, accepted or not [count]
   int rejected_tracks = 0;      ///< tracks removed after it (WindowParams::outlier_threshold_px) [count]
+  int rejected_observations = 0;  ///< observations removed after it (WindowParams::outlier_median_factor) [count]
   double initial_rms_px = 0.0;  ///< RMS reprojection residual before [px]
   double final_rms_px = 0.0;    ///< and after [px]
 };
