@@ -128,41 +128,51 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
     track.point = solution.points[i];
     track.has_point = true;
   }
-  if (params_.outlier_median_factor > 0.0)
-    solution.rejected_observations = rejectOutlierObservations(camera, solution);
-  if (params_.outlier_threshold_px > 0.0)
-    solution.rejected_tracks = rejectOutlierTracks(camera, solution);
+  if (params_.outlier_median_factor > 0.0 || params_.outlier_threshold_px > 0.0)
+  {
+    const std::vector<double> errors2 = squaredErrors(camera, solution);
+    if (params_.outlier_median_factor > 0.0)
+      solution.rejected_observations = rejectOutlierObservations(errors2);
+    if (params_.outlier_threshold_px > 0.0)
+      solution.rejected_tracks = rejectOutlierTracks(errors2);
+  }
   return solution;
 }
 
-int SlidingWindow::rejectOutlierObservations(const StereoCamera& camera, const WindowSolution& solution)
+std::vector<double> SlidingWindow::squaredErrors(const StereoCamera& camera, const WindowSolution& solution) const
 {
-  // The solver's residual at the refined poses, as in rejectOutlierTracks(); an observation it
-  // cannot project is an outlier.
+  // The solver's residual (StereoCamera::stereoResidual, as StereoReprojectionFactor evaluates it)
+  // at the refined poses; a point it cannot project (behind the camera) gets infinity.
   std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world;
   cam_from_world.reserve(solution.poses.size());
   for (const Eigen::Isometry3d& pose : solution.poses)
     cam_from_world.push_back(pose.inverse());
-  constexpr double kMinBoundPx = 0.5;  // WindowParams::outlier_median_factor
-  std::vector<double> errors(problem_.observations.size(), std::numeric_limits<double>::infinity());
+  std::vector<double> errors2(problem_.observations.size(), std::numeric_limits<double>::infinity());
   Eigen::Vector4d residual;
   Eigen::Matrix<double, 4, 3> jacobian;
-  for (std::size_t i = 0; i < errors.size(); ++i)
+  for (std::size_t i = 0; i < errors2.size(); ++i)
   {
     const WindowObservation& o = problem_.observations[i];
     const Eigen::Vector3d p = cam_from_world[o.keyframe] * solution.points[o.point];
     if (camera.stereoResidual(p, o.left, o.right, StereoReprojectionCost::kMinDepth, &residual, &jacobian))
-      errors[i] = residual.norm();
+      errors2[i] = residual.squaredNorm();
   }
-  if (errors.empty())
+  return errors2;
+}
+
+int SlidingWindow::rejectOutlierObservations(const std::vector<double>& errors2)
+{
+  if (errors2.empty())
     return 0;
-  std::vector<double> sorted = errors;
+  constexpr double kMinBoundPx = 0.5;  // WindowParams::outlier_median_factor
+  std::vector<double> sorted = errors2;
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double bound = std::max(params_.outlier_median_factor * sorted[sorted.size() / 2], kMinBoundPx);
+  const double factor2 = params_.outlier_median_factor * params_.outlier_median_factor;
+  const double bound2 = std::max(factor2 * sorted[sorted.size() / 2], kMinBoundPx * kMinBoundPx);
   int rejected = 0;
-  for (std::size_t i = 0; i < errors.size(); ++i)
+  for (std::size_t i = 0; i < errors2.size(); ++i)
   {
-    if (errors[i] <= bound)
+    if (errors2[i] <= bound2)
       continue;
     const WindowObservation& o = problem_.observations[i];
     const int id = problem_tracks_[o.point];
@@ -180,26 +190,14 @@ int SlidingWindow::rejectOutlierObservations(const StereoCamera& camera, const W
   return rejected;
 }
 
-int SlidingWindow::rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution)
+int SlidingWindow::rejectOutlierTracks(const std::vector<double>& errors2)
 {
-  // The solver's residual (StereoCamera::stereoResidual, as StereoReprojectionFactor evaluates it)
-  // at the refined pose; a point it cannot project (behind the camera) is an outlier too.
-  std::vector<Eigen::Isometry3d, Eigen::aligned_allocator<Eigen::Isometry3d>> cam_from_world;
-  cam_from_world.reserve(solution.poses.size());
-  for (const Eigen::Isometry3d& pose : solution.poses)
-    cam_from_world.push_back(pose.inverse());
   std::vector<char> outlier(problem_tracks_.size(), 0);
   const double threshold2 = params_.outlier_threshold_px * params_.outlier_threshold_px;
-  Eigen::Vector4d residual;
-  Eigen::Matrix<double, 4, 3> jacobian;
-  for (const WindowObservation& o : problem_.observations)
+  for (std::size_t i = 0; i < errors2.size(); ++i)
   {
-    if (outlier[o.point])
-      continue;
-    const Eigen::Vector3d p = cam_from_world[o.keyframe] * solution.points[o.point];
-    outlier[o.point] =
-        !camera.stereoResidual(p, o.left, o.right, StereoReprojectionCost::kMinDepth, &residual, &jacobian) ||
-        residual.squaredNorm() > threshold2;
+    if (errors2[i] > threshold2)
+      outlier[problem_.observations[i].point] = 1;
   }
   int rejected = 0;
   for (std::size_t i = 0; i < outlier.size(); ++i)

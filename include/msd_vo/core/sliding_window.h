@@ -121,11 +121,15 @@ private:
   };
 
   void dropOldest();
-  /// Removes every track with an observation beyond outlier_threshold_px of @p solution; returns how many.
-  int rejectOutlierTracks(const StereoCamera& camera, const WindowSolution& solution);
-  /// Removes every observation beyond outlier_median_factor times the median reprojection error of
-  /// @p solution (a track left without one goes too); returns how many.
-  int rejectOutlierObservations(const StereoCamera& camera, const WindowSolution& solution);
+  /// The squared stereo reprojection error of each problem_ observation at @p solution [px^2];
+  /// infinity where its point cannot be projected.
+  std::vector<double> squaredErrors(const StereoCamera& camera, const WindowSolution& solution) const;
+  /// Removes every track with an observation beyond outlier_threshold_px (@p errors2, squaredErrors());
+  /// returns how many.
+  int rejectOutlierTracks(const std::vector<double>& errors2);
+  /// Removes every observation beyond outlier_median_factor times the median error (@p errors2,
+  /// squaredErrors()); a track left without one goes too. Returns how many.
+  int rejectOutlierObservations(const std::vector<double>& errors2);
   /// False for a track that was rejected (its observation is dropped); keeps the rejection alive.
   bool accepted(int track);
 
