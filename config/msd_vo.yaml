@@ -159,7 +159,9 @@ window:
   # a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]
   outlier_threshold_px: 0.0
   # an observation with a reprojection error above this many times the window's median leaves it (0 = keep all)
-  outlier_median_factor: 0.0
+  outlier_median_factor: 8.0
+  # ... only in a window of at least this many points (0 = every window) [count]
+  outlier_min_points: 100
   # an untracked inlier continues a window track whose point projects this close in its reference keyframe (0 = off) [px]
   rejoin_tracks_px: 1.0
   # ... if the track's patch finds the reference observation within this of the frame pair's refinement [px]

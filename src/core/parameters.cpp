@@ -126,6 +126,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "a track with a larger reprojection error after a refinement leaves the window (0 = keep all) [px]");
   v.visit("window/outlier_median_factor", w.outlier_median_factor,
           "an observation with a reprojection error above this many times the window's median leaves it (0 = keep all)");
+  v.visit("window/outlier_min_points", w.outlier_min_points,
+          "... only in a window of at least this many points (0 = every window) [count]");
   v.visit("window/rejoin_tracks_px", w.rejoin_tracks_px,
           "an untracked inlier continues a window track whose point projects this close in its reference keyframe (0 = off) [px]");
   v.visit("window/rejoin_max_shift_px", w.rejoin_max_shift_px,

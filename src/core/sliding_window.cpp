@@ -131,7 +131,8 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
   if (params_.outlier_median_factor > 0.0 || params_.outlier_threshold_px > 0.0)
   {
     const std::vector<double> errors2 = squaredErrors(camera, solution);
-    if (params_.outlier_median_factor > 0.0)
+    if (params_.outlier_median_factor > 0.0 &&
+        static_cast<int>(problem_tracks_.size()) >= params_.outlier_min_points)
       solution.rejected_observations = rejectOutlierObservations(errors2);
     if (params_.outlier_threshold_px > 0.0)
       solution.rejected_tracks = rejectOutlierTracks(errors2);

@@ -51,6 +51,7 @@ std::string WindowParams::validate() const
             "must be huber, cauchy or none")
       .inRange("window/outlier_threshold_px", outlier_threshold_px, 0.0, 1000.0)
       .inRange("window/outlier_median_factor", outlier_median_factor, 0.0, 1000.0)
+      .inRange("window/outlier_min_points", outlier_min_points, 0, 1000000)
       .inRange("window/rejoin_tracks_px", rejoin_tracks_px, 0.0, 100.0)
       .inRange("window/rejoin_max_shift_px", rejoin_max_shift_px, 0.0, 100.0)
       .inRangeAbove("window/loss_scale_px", loss_scale_px, 0.0, 1000.0)

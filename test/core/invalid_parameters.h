@@ -90,6 +90,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "window/min_track_keyframes", { "1", "101", "9" } },
     { "window/outlier_threshold_px", { "-1", "1001" } },
     { "window/outlier_median_factor", { "-1", "1001" } },
+    { "window/outlier_min_points", { "-1", "1000001" } },
     { "window/rejoin_tracks_px", { "-1", "101" } },
     { "window/rejoin_max_shift_px", { "-0.1", "101" } },
     { "window/loss", { "bogus" } },

@@ -447,7 +447,7 @@ TEST(SlidingWindow, AnObservationThatDoesNotFitTheRefinedWindowLeavesItByTheMedi
 {
   // KnownWindow's five keyframes and 150 tracks with noisy observations; track 7's observation in
   // keyframe 2 jumped by @p jump_px sideways in both images (a match to a neighbouring corner).
-  auto refined = [](double noise_px, double jump_px, double factor, int* seen) {
+  auto refined = [](double noise_px, double jump_px, double factor, int* seen, int min_points = 0) {
     const KnownWindow scene(150, noise_px);
     auto observations = [&](int f) {
       std::vector<TrackObservation> out;
@@ -466,6 +466,7 @@ TEST(SlidingWindow, AnObservationThatDoesNotFitTheRefinedWindowLeavesItByTheMedi
     };
     WindowParams params = windowParams();
     params.outlier_median_factor = factor;
+    params.outlier_min_points = min_points;
     SlidingWindow window(params);
     feedKnownWindow(scene, observations, &window);
     const WindowSolution solution = window.refine(scene.camera);
@@ -491,6 +492,11 @@ TEST(SlidingWindow, AnObservationThatDoesNotFitTheRefinedWindowLeavesItByTheMedi
   EXPECT_EQ(seen, 4);
   // Exact observations: the 0.5 px floor keeps them all.
   EXPECT_EQ(refined(0.0, 0.0, 8.0, &seen), 0);
+  EXPECT_EQ(seen, 5);
+  // window/outlier_min_points: the rule needs a window of that many points (this one has 150).
+  EXPECT_EQ(refined(0.2, 6.0, 8.0, &seen, 150), 1);
+  EXPECT_EQ(seen, 4);
+  EXPECT_EQ(refined(0.2, 6.0, 8.0, &seen, 151), 0) << "too few points";
   EXPECT_EQ(seen, 5);
 }
 
@@ -657,22 +663,31 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   }
   std::cout << "rejoined tracks: " << rejoined << " over " << windowed.size() - 1 << " frames\n";
   EXPECT_GT(rejoined, 0);
-  // window/outlier_median_factor: off by default; at 8 the window drops observations and says so.
-  WindowParams dropping = window;
-  dropping.outlier_median_factor = 8.0;
-  const std::vector<FrameResult> with_dropping = runWith(dropping);
+  // window/outlier_median_factor: by default (8) the window drops observations and says so; 0, or
+  // a window/outlier_min_points above every window's point count, keeps them all.
+  WindowParams keeping = window;
+  keeping.outlier_median_factor = 0.0;
+  WindowParams dense_only = window;
+  dense_only.outlier_min_points = 100000;
+  const std::vector<FrameResult> with_keeping = runWith(keeping);
+  const std::vector<FrameResult> with_dense_only = runWith(dense_only);
   int dropped = 0;
+  int most_points = 0;
   for (std::size_t i = 1; i < windowed.size(); ++i)
   {
-    EXPECT_EQ(windowed[i].window_rejected_observations, 0);
-    dropped += with_dropping[i].window_rejected_observations;
+    dropped += windowed[i].window_rejected_observations;
+    most_points = std::max(most_points, windowed[i].window_points);
+    EXPECT_EQ(with_keeping[i].window_rejected_observations, 0);
+    EXPECT_EQ(with_dense_only[i].window_rejected_observations, 0);
   }
-  std::cout << "observations dropped at outlier_median_factor 8: " << dropped << "\n";
+  std::cout << "observations dropped by default: " << dropped << ", most window points " << most_points << "\n";
   EXPECT_GT(dropped, 0);
+  EXPECT_GE(most_points, window.outlier_min_points);
   EXPECT_GT(mean_age_unchecked, mean_age + 0.1);
   EXPECT_GT(mean_age_preferring, mean_age + 0.5);
   // Accurate at the drive's end. Measured since the refiner's descent was mended (2026-12-24):
-  // window 0.146 m, frame-to-frame 0.046 m over the 36 m; before it 0.131 and 0.307 m. On these 40
+  // window 0.146 m, frame-to-frame 0.046 m over the 36 m (window 0.093 m since dropping
+  // observations became the default, 2026-12-25); before it 0.131 and 0.307 m. On these 40
   // small frames either is within the other's spread; which one is more accurate is measured on
   // the benchmark drives (README, The refiner's descent).
   const double error_f2f = finalPositionError(frame_to_frame);

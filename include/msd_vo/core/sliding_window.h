@@ -58,8 +58,9 @@ public:
   /**
    * @brief Solves the window; when it is Refined, the keyframe poses and track points take the
    *        refined values, the observations that do not fit them leave the window
-   *        (WindowParams::outlier_median_factor) and then the tracks that do not
-   *        (WindowParams::outlier_threshold_px); otherwise nothing changes.
+   *        (WindowParams::outlier_median_factor, in a window of outlier_min_points or more) and
+   *        then the tracks that do not (WindowParams::outlier_threshold_px); otherwise nothing
+   *        changes.
    */
   WindowSolution refine(const StereoCamera& camera);
 

@@ -40,10 +40,15 @@ struct WindowParams
   /// the median over the window's observations (and 0.5 px at least, so that exact observations
   /// stay) leaves the window; the track keeps its other observations and later ones [-]. Relative
   /// to the median, the bound follows the images' noise (a median of 0.13 px on the rendered
-  /// drives, 0.28 px on the KITTI clips). 0 (the default) keeps every observation; 8 was the best
-  /// on the rendered drives, but drops an informative observation of a near point on a sparse drive
-  /// (README, Sliding window, "Dropping observations that do not fit").
-  double outlier_median_factor = 0.0;
+  /// drives, 0.28 px on the KITTI clips). 8 was the best on the rendered drives and is level on the
+  /// KITTI clips (README, Sliding window, "Dropping observations that do not fit"); 0 keeps every
+  /// observation.
+  double outlier_median_factor = 8.0;
+  /// ... applied only when the window holds at least this many points [count]. In a sparse window
+  /// the observation that fits worst can be the one that carries the translation (a near point),
+  /// and dropping it costs more than the rule gains (README, Sliding window, "Dropping observations
+  /// that do not fit"); 0 applies it to every window.
+  int outlier_min_points = 100;
   /// An inlier whose reference keypoint has no track yet continues a window track that the
   /// reference keyframe did not see, when that track's refined point projects into the reference
   /// keyframe within this of the inlier's reference observation, in the left and the right image
