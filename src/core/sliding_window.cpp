@@ -128,11 +128,12 @@ WindowSolution SlidingWindow::refine(const StereoCamera& camera)
     track.point = solution.points[i];
     track.has_point = true;
   }
-  if (params_.outlier_median_factor > 0.0 || params_.outlier_threshold_px > 0.0)
+  const bool drop_observations = params_.outlier_median_factor > 0.0 &&
+                                 static_cast<int>(problem_tracks_.size()) >= params_.outlier_min_points;
+  if (drop_observations || params_.outlier_threshold_px > 0.0)
   {
     const std::vector<double> errors2 = squaredErrors(camera, solution);
-    if (params_.outlier_median_factor > 0.0 &&
-        static_cast<int>(problem_tracks_.size()) >= params_.outlier_min_points)
+    if (drop_observations)
       solution.rejected_observations = rejectOutlierObservations(errors2);
     if (params_.outlier_threshold_px > 0.0)
       solution.rejected_tracks = rejectOutlierTracks(errors2);
