@@ -152,6 +152,8 @@ window:
   window_size: 8
   # refine each observation of a track against its patch where it was born
   anchor_tracks: true
+  # ... with the patch scaled by the disparity ratio, as the point looks larger or smaller
+  scale_track_patches: true
   # bucketing keeps already tracked matches first (the longest tracks first)
   prefer_tracked: false
   # a track enters the refinement when this many of the window's keyframes have seen it

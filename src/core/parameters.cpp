@@ -118,6 +118,8 @@ void visitParameters(StereoOdometryParams& p, ParameterVisitor& v)
           "keyframes refined together by the local bundle adjustment (1 = off: frame-to-frame only)");
   v.visit("window/anchor_tracks", w.anchor_tracks,
           "refine each observation of a track against its patch where it was born");
+  v.visit("window/scale_track_patches", w.scale_track_patches,
+          "... with the patch scaled by the disparity ratio, as the point looks larger or smaller");
   v.visit("window/prefer_tracked", w.prefer_tracked,
           "bucketing keeps already tracked matches first (the longest tracks first)");
   v.visit("window/min_track_keyframes", w.min_track_keyframes,

@@ -223,13 +223,14 @@ int SlidingWindow::rejectOutlierTracks(const std::vector<double>& errors2)
   return rejected;
 }
 
-void SlidingWindow::setPatch(int track, const cv::Mat& patch, double exposure)
+void SlidingWindow::setPatch(int track, const cv::Mat& patch, double exposure, double disparity)
 {
   auto found = tracks_.find(track);
   if (found == tracks_.end())
     return;
   patch.copyTo(found->second.patch);
   found->second.patch_exposure = exposure;
+  found->second.patch_disparity = disparity;
 }
 
 cv::Mat SlidingWindow::patch(int track) const
@@ -242,6 +243,12 @@ double SlidingWindow::patchExposure(int track) const
 {
   auto found = tracks_.find(track);
   return found == tracks_.end() || found->second.patch.empty() ? 1.0 : found->second.patch_exposure;
+}
+
+double SlidingWindow::patchDisparity(int track) const
+{
+  auto found = tracks_.find(track);
+  return found == tracks_.end() || found->second.patch.empty() ? 0.0 : found->second.patch_disparity;
 }
 
 bool SlidingWindow::refinedPoint(int track, Eigen::Vector3d* point, int* observations) const

@@ -785,10 +785,21 @@ bool StereoOdometry::refineAgainstTrackPatch(int track, const Frame& frame, int 
                                              double right_ratio, SubpixelRefiner& refiner,
                                              TrackObservation* observation) const
 {
-  const cv::Mat patch = window_->patch(track);
+  cv::Mat patch = window_->patch(track);
   if (patch.empty())
     return false;
   const int radius = params_.refinement.patch_radius_px + 1;  // the refiner's bias fit needs one pixel more
+  // The point looks larger where it is nearer than at the track's birth (window/scale_track_patches).
+  // A ratio beyond 2 either way is the noise of a far point's small disparity, not a change of view
+  // within a window: the patch is then compared as it is.
+  const double birth_disparity = window_->patchDisparity(track);
+  const double disparity = observation->left.x() - observation->right.x();
+  if (params_.window.scale_track_patches && birth_disparity > 0.0 && disparity > 0.0)
+  {
+    const double scale = disparity / birth_disparity;
+    if (scale > 0.5 && scale < 2.0)
+      patch = scaledPatch(patch, scale);
+  }
   // The patch's image and this one may differ in exposure (the frame's left image over the
   // patch's, and its right image over its left, right_ratio).
   const double gain = frame.exposure / window_->patchExposure(track);
@@ -894,7 +905,7 @@ void StereoOdometry::trackAndRefine(const MotionEstimate& estimate, bool keyfram
         window_->observeNewest(TrackObservation{ id, c.ref_left, c.ref_right });
       const cv::Rect patch(anchor.x - radius, anchor.y - radius, 2 * radius + 1, 2 * radius + 1);
       if (anchored && (patch & image_rect) == patch)
-        window_->setPatch(id, current_->image[0](patch), current_->exposure);
+        window_->setPatch(id, current_->image[0](patch), current_->exposure, c.left.x() - c.right.x());
     }
     current_->track_id[cur_keypoint] = id;
     current_->track_age[cur_keypoint] = reference_->track_age[ref_keypoint] + 1;

@@ -2,6 +2,8 @@
 
 #include "msd_vo/core/parameter_check.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -236,6 +238,21 @@ bool refineMatch(const cv::Mat& anchor, const cv::Point& anchor_point, const cv:
   SubpixelRefiner refiner(params);
   refined = cv::Point2f(static_cast<float>(start.x), static_cast<float>(start.y));
   return refiner.setAnchor(anchor, anchor_point) && refiner.refine(target, start, refined, patch_cost);
+}
+
+cv::Mat scaledPatch(const cv::Mat& patch, double scale)
+{
+  if (scale == 1.0 || !(scale > 0.0) || !std::isfinite(scale))
+    return patch;
+  // Pixel p of the result shows the patch at centre + (p - centre) / scale.
+  const double to_patch = 1.0 / scale;
+  const double cx = (patch.cols - 1) / 2.0;
+  const double cy = (patch.rows - 1) / 2.0;
+  const cv::Matx23d result_to_patch(to_patch, 0.0, cx * (1.0 - to_patch), 0.0, to_patch, cy * (1.0 - to_patch));
+  cv::Mat scaled;
+  cv::warpAffine(patch, scaled, result_to_patch, patch.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REPLICATE);
+  return scaled;
 }
 
 // Hand-written: cv::mean on the 7x7 patch took 12 times as long (0.62 against 0.05 ms for 2000

@@ -86,6 +86,7 @@ inline const std::map<std::string, std::vector<std::string>>& invalidParameterVa
     { "odometry/right_scale_deadband_px", { "-0.1", "6" } },
     { "window/window_size", { "0", "101" } },
     { "window/anchor_tracks", {} },
+    { "window/scale_track_patches", {} },
     { "window/prefer_tracked", {} },
     { "window/min_track_keyframes", { "1", "101", "9" } },
     { "window/outlier_threshold_px", { "-1", "1001" } },

@@ -687,14 +687,21 @@ TEST(SlidingWindowPipeline, RefinesKeyframesAndTracksFeaturesOverSeveralFrames)
   EXPECT_GT(mean_age_preferring, mean_age + 0.5);
   // Accurate at the drive's end. Measured since the refiner's descent was mended (2026-12-24):
   // window 0.146 m, frame-to-frame 0.046 m over the 36 m (window 0.093 m since dropping
-  // observations became the default, 2026-12-25); before it 0.131 and 0.307 m. On these 40
-  // small frames either is within the other's spread; which one is more accurate is measured on
-  // the benchmark drives (README, The refiner's descent).
+  // observations became the default, 2026-12-25, and 0.085 m with the tracks' patches scaled,
+  // later that day); before it 0.131 and 0.307 m. On these 40 small frames either is within the
+  // other's spread; which one is more accurate is measured on the benchmark drives (README, The
+  // refiner's descent, Scaling a track's patch).
+  WindowParams unscaled = window;
+  unscaled.scale_track_patches = false;
+  const std::vector<FrameResult> with_unscaled = runWith(unscaled);
   const double error_f2f = finalPositionError(frame_to_frame);
   const double error_window = finalPositionError(windowed);
+  const double error_unscaled = finalPositionError(with_unscaled);
   const double path = drive().trajectory.path_length;
-  std::cout << "final position error: frame-to-frame " << error_f2f << " m, window " << error_window << " m (path "
-            << path << " m)\n";
+  std::cout << "final position error: frame-to-frame " << error_f2f << " m, window " << error_window
+            << " m, unscaled patches " << error_unscaled << " m (path " << path << " m)\n";
+  // The switch reaches the refinement of the tracks' observations (window/scale_track_patches).
+  EXPECT_NE(error_unscaled, error_window);
   EXPECT_LT(error_window, 0.006 * path);
   EXPECT_LT(error_f2f, 0.012 * path);
 }

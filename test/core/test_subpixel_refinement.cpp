@@ -341,6 +341,89 @@ TEST(RefineMatch, PatchAtTheBorderReturnsFalseAndTheStart)
   EXPECT_FALSE(refineMatch(texture, cv::Point(94, 73), texture, cv::Point(94, 73), params, refined));
 }
 
+TEST(ScaledPatch, FollowsTheScaleAboutTheCentrePixel)
+{
+  // A ramp of 10 grey levels per column: bilinear interpolation reproduces it exactly, so the
+  // scaled patch's columns read the ramp at centre + offset / scale.
+  cv::Mat ramp(7, 7, CV_8U);
+  for (int y = 0; y < 7; ++y)
+    for (int x = 0; x < 7; ++x)
+      ramp.at<uchar>(y, x) = static_cast<uchar>(100 + 10 * x);
+  const cv::Mat same = scaledPatch(ramp, 1.0);
+  EXPECT_EQ(same.data, ramp.data) << "scale 1 is the patch itself";
+  const cv::Mat twice = scaledPatch(ramp, 2.0);
+  ASSERT_EQ(twice.size(), ramp.size());
+  for (int x = 0; x < 7; ++x)
+    EXPECT_EQ(twice.at<uchar>(3, x), 100 + 10 * (3.0 + (x - 3) / 2.0)) << "column " << x;
+  // Shrunk to half, the outer columns need pixels beyond the patch: the border's are repeated.
+  const cv::Mat half = scaledPatch(ramp, 0.5);
+  EXPECT_EQ(half.at<uchar>(3, 3), 130);
+  EXPECT_EQ(half.at<uchar>(3, 4), 150);
+  EXPECT_EQ(half.at<uchar>(3, 6), 160);
+  EXPECT_EQ(half.at<uchar>(3, 0), 100);
+  // No scale to apply: the patch unchanged.
+  for (double bad : { 0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity() })
+    EXPECT_EQ(scaledPatch(ramp, bad).data, ramp.data) << bad;
+}
+
+// A track's patch from where it was born, compared with a later image in which the camera has
+// come closer: the texture (finer than the other tests', blurred by 0.7 px: detail within the 5x5
+// patch) looks 1.25 times larger, scaled about the image centre, then moved by a sub-pixel shift.
+// Refined against the patch as it was born, the minimum moves with the texture's asymmetry;
+// against scaledPatch() it finds the point. Measured when the test was written (the line
+// printed): median error 0.077 px against 0.177 px as born, 80 % within 0.146 against 0.264 px; at
+// scale 1 both read 0.102 px. On the smoother texture of the other tests (1.5 px) the gain is
+// small (0.197 against 0.221 px): the 5x5 patch holds little structure there.
+TEST(ScaledPatch, RefinesAPointSeenLargerBetterThanThePatchAsBorn)
+{
+  const double scale = 1.25;
+  const Shift shift{ 0.3, -0.2 };
+  const cv::Mat texture = smoothTexture(160, 120, 7, 0.7);
+  const cv::Mat anchor = to8(texture);
+  const cv::Point2d centre(80.0, 60.0);
+  const cv::Matx23d seen_larger(scale, 0.0, centre.x * (1.0 - scale) + shift.dx, 0.0, scale,
+                                centre.y * (1.0 - scale) + shift.dy);
+  cv::Mat target;
+  cv::warpAffine(texture, target, seen_larger, texture.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  target = to8(target);
+  const RefinementParams params;
+  const int radius = params.patch_radius_px + 1;  // as the window keeps it: one pixel more
+  std::vector<double> error[2];                   // as born, scaled
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(anchor, corners, 200, 0.01, 6.0);
+  for (const cv::Point2f& corner : corners)
+  {
+    const cv::Point p(cvRound(corner.x), cvRound(corner.y));
+    const cv::Point2d truth(centre.x + scale * (p.x - centre.x) + shift.dx,
+                            centre.y + scale * (p.y - centre.y) + shift.dy);
+    const cv::Point start(static_cast<int>(std::lround(truth.x)), static_cast<int>(std::lround(truth.y)));
+    if (p.x < 20 || p.y < 20 || p.x >= 140 || p.y >= 100)
+      continue;  // truth and its patch inside the target
+    const cv::Mat born = anchor(cv::Rect(p.x - radius, p.y - radius, 2 * radius + 1, 2 * radius + 1));
+    const cv::Point middle(radius, radius);
+    cv::Point2f as_born;
+    cv::Point2f scaled;
+    if (!refineMatch(born, middle, target, start, params, as_born) ||
+        !refineMatch(scaledPatch(born, scale), middle, target, start, params, scaled))
+      continue;
+    error[0].push_back(std::hypot(as_born.x - truth.x, as_born.y - truth.y));
+    error[1].push_back(std::hypot(scaled.x - truth.x, scaled.y - truth.y));
+  }
+  ASSERT_GT(error[0].size(), 60u);
+  const double median_born = median(error[0]);
+  const double median_scaled = median(error[1]);
+  for (std::vector<double>& e : error)
+    std::sort(e.begin(), e.end());
+  const double p80_born = error[0][error[0].size() * 8 / 10];
+  const double p80_scaled = error[1][error[1].size() * 8 / 10];
+  std::cout << "seen 1.25 times larger, " << error[0].size() << " corners: median error " << median_scaled
+            << " px scaled, " << median_born << " px as born; 80 % within " << p80_scaled << " and " << p80_born
+            << " px\n";
+  EXPECT_LT(median_scaled, 0.6 * median_born);
+  EXPECT_LT(p80_scaled, 0.75 * p80_born);
+  EXPECT_LT(median_scaled, 0.1);
+}
+
 TEST(RefinementParams, CostSwitchesToCrossCorrelationAtTheThreshold)
 {
   RefinementParams p;  // gain_change_threshold 0.1

@@ -70,13 +70,17 @@ public:
    *        of one scene point (see SubpixelRefiner).
    * @param exposure brightness gain of the patch's image relative to an earlier frame the caller
    *        chooses (StereoOdometry: its first frame), for choosing the refinement's PatchCost
+   * @param disparity the point's disparity in the patch's image pair [px], for scaling the patch to
+   *        a later view of the point (scaledPatch()); 0 when unknown
    */
-  void setPatch(int track, const cv::Mat& patch, double exposure = 1.0);
+  void setPatch(int track, const cv::Mat& patch, double exposure = 1.0, double disparity = 0.0);
 
   /// @brief The patch given to setPatch() for @p track; empty when there is none.
   cv::Mat patch(int track) const;
   /// @brief The exposure given to setPatch() with the patch of @p track; 1 when there is none.
   double patchExposure(int track) const;
+  /// @brief The disparity given to setPatch() with the patch of @p track; 0 when there is none.
+  double patchDisparity(int track) const;
 
   /**
    * @brief The refined point of @p track (world frame) and how many window keyframes observed it.
@@ -119,6 +123,7 @@ private:
     int observations = 0;  ///< in the window's keyframes
     cv::Mat patch;         ///< appearance where the track was born (left image)
     double patch_exposure = 1.0;
+    double patch_disparity = 0.0;  ///< [px]
   };
 
   void dropOldest();

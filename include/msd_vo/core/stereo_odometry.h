@@ -219,8 +219,9 @@ private:
   std::vector<int> rejoinedTracks(const MotionEstimate& estimate, SubpixelRefiner& refiner);
   /// Refines a track's observation in @p frame (near the left and right keypoints given) against
   /// the track's patch, the frame's right image @p right_ratio times as bright as its left; the right
-  /// u corrected as the correspondences are. False (nothing written) without a patch or when a
-  /// refinement fails.
+  /// u corrected as the correspondences are. On entry @p observation holds the frame pair's own
+  /// positions, whose disparity scales the patch (window/scale_track_patches). False (nothing
+  /// written) without a patch or when a refinement fails.
   bool refineAgainstTrackPatch(int track, const Frame& frame, int left_keypoint, int right_keypoint, double right_ratio,
                                SubpixelRefiner& refiner, TrackObservation* observation) const;
 

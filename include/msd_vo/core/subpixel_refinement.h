@@ -116,6 +116,16 @@ private:
 double patchBrightness(const cv::Mat& image, const cv::Point& centre, int radius);
 
 /**
+ * @brief @p patch (CV_8UC1, odd width and height) as it looks when its scene is seen @p scale times
+ *        larger, magnified (scale > 1) or shrunk about its centre pixel: a track's patch from where it
+ *        was born, compared with a later image that sees the point closer or farther. Bilinear
+ *        (cv::warpAffine); where a shrunk patch needs pixels beyond its border, the border pixels
+ *        are repeated.
+ * @return @p patch itself at scale 1; @p patch unchanged for a scale that is not positive and finite
+ */
+cv::Mat scaledPatch(const cv::Mat& patch, double scale);
+
+/**
  * @brief Finds where the anchor patch fits best in @p target near an integer position (one-off
  *        use of SubpixelRefiner).
  * @param anchor image of the anchor corner (CV_8UC1)

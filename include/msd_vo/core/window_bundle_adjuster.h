@@ -25,6 +25,12 @@ struct WindowParams
   /// point per track); otherwise the positions of each frame pair's own refinement are used, whose
   /// current left position is the integer corner.
   bool anchor_tracks = true;
+  /// ... with the patch scaled by how much larger the point looks than where the track was born
+  /// (the ratio of the observation's disparity to the birth's; scaledPatch()), so that the
+  /// comparison follows a point the camera drives towards. Better in translation on nine of eleven
+  /// rendered drives and on kitti_raw_0001, worse on `exposure --seed 3` and kitti_odom06_0050
+  /// (README, Sliding window, "Scaling a track's patch"); false: the pipeline before it.
+  bool scale_track_patches = true;
   /// Bucketing keeps the already tracked matches of a block first (the longest tracks first), the
   /// most similar ones after them, so that tracks grow longer.
   bool prefer_tracked = false;
